@@ -1,0 +1,188 @@
+"""Golden vectors shared with the TypeScript side (tests/fixtures/golden/, format in its README.md).
+
+    uv run python -m motionscribe.goldens                      # sampling.json only
+    uv run python -m motionscribe.goldens --bundle ../public/models/fixtures   # + fixture_bundle.json
+
+`sampling.json` pins the seeded sampler with fake models (logits tables), so the TS twin can be checked
+without ONNX; `fixture_bundle.json` pins the fixture bundle's graphs and full generations through ORT.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import sampling
+from .sampling import Mulberry32, SamplerSettings
+from .skeleton import REPO_ROOT
+
+GOLDEN_DIR = REPO_ROOT / "tests" / "fixtures" / "golden"
+FORMAT_VERSION = 1
+
+
+def tensor_json(array) -> dict:
+    """{"dtype", "shape", "data"}: data flat, row-major; float32 values written as exact float64 decimals."""
+    array = np.asarray(array)
+    if array.dtype == np.float32 or array.dtype == np.float64:
+        array = array.astype(np.float32)
+        data = [float(v) for v in array.reshape(-1)]
+        dtype = "float32"
+    elif array.dtype.kind in "iub":
+        data = [int(v) for v in array.reshape(-1)]
+        dtype = "int64"
+    else:
+        raise TypeError(f"unsupported dtype {array.dtype}")
+    return {"dtype": dtype, "shape": list(array.shape), "data": data}
+
+
+def tensor_from_json(obj: dict) -> np.ndarray:
+    dtype = np.float32 if obj["dtype"] == "float32" else np.int64
+    return np.asarray(obj["data"], dtype=dtype).reshape(obj["shape"])
+
+
+def _settings_json(s: SamplerSettings, masked: bool = False) -> dict:
+    out = {"temperature": s.temperature, "top_k": s.top_k, "top_p": s.top_p, "guidance_scale": s.guidance_scale}
+    if masked:
+        out["steps"] = s.steps
+    return out
+
+
+def _f32(values) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=np.float32).reshape(-1)]
+
+
+# --- sampling.json ---------------------------------------------------------------------------------------
+
+def _draw_cases(rand: np.random.Generator) -> list[dict]:
+    r8 = _f32(rand.normal(0, 1.5, 8))
+    r8u = _f32(rand.normal(0, 1.5, 8))
+    r512 = _f32(rand.normal(0, 2.0, 512))
+    r512u = _f32(rand.normal(0, 2.0, 512))
+    S = SamplerSettings
+    return [
+        ("argmax_all_tied", [0.0] * 6, None, S(temperature=0), [], 1),
+        ("argmax_tie_lowest_index", [1.0, 3.0, 3.0, 2.0], None, S(temperature=0), [], 1),
+        ("argmax_banned", [1.0, 3.0, 3.0, 2.0], None, S(temperature=0), [1, 2], 1),
+        ("plain_t1", r8, None, S(), [], 12),
+        ("uniform_t1", [0.5] * 5, None, S(), [], 12),
+        ("t0.5", r8, None, S(temperature=0.5), [], 12),
+        ("t2.0", r8, None, S(temperature=2.0), [], 12),
+        ("top_k1", r8, None, S(top_k=1), [], 4),
+        ("top_k3", r8, None, S(top_k=3), [], 12),
+        ("top_k_ties_at_boundary", [2.0, 5.0, 5.0, 5.0, 1.0, 5.0], None, S(top_k=2), [], 12),
+        ("top_k_larger_than_vocab", r8, None, S(top_k=100), [], 6),
+        ("top_p0.5", r8, None, S(top_p=0.5), [], 12),
+        ("top_p0.9", r8, None, S(top_p=0.9), [], 12),
+        ("top_p_tiny", r8, None, S(top_p=0.01), [], 4),
+        ("top_p_prob_ties", [1.0, 2.0, 2.0, 0.0, 2.0, 1.0], None, S(top_p=0.6), [], 12),
+        ("top_k_and_top_p", r8, None, S(top_k=5, top_p=0.7, temperature=0.8), [], 12),
+        ("guidance3", r8, r8u, S(guidance_scale=3.0), [], 12),
+        ("guidance1_skipped", r8, r8u, S(guidance_scale=1.0), [], 12),
+        ("guidance0_uncond_only", r8, r8u, S(guidance_scale=0.0), [], 12),
+        ("guidance_t0", r8, r8u, S(guidance_scale=2.5, temperature=0), [], 1),
+        ("guidance_banned", r8, r8u, S(guidance_scale=2.0), [0, 7], 12),
+        ("peaked_underflow", [0.0, 800.0, 0.0, 799.0], None, S(), [], 8),
+        ("k512_mix", r512, r512u, S(guidance_scale=2.0, temperature=0.9, top_k=50, top_p=0.95), [], 16),
+        ("k512_plain", r512, None, S(), [], 16),
+    ]
+
+
+def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias):
+    rows = 2 if settings.guidance_scale != 1 else 1
+    table = rand.normal(0, 1.0, (max_tokens, rows, K + 3)).astype(np.float32)
+    table[:, :, K] += np.float32(end_bias)  # makes auto-duration cases stop early
+    calls = []
+
+    def step_fn(token, step):
+        calls.append([token, step])
+        return table[step]
+
+    codes = sampling.generate_autoregressive(step_fn, codebook_size=K, max_tokens=max_tokens, seed=seed,
+                                             settings=settings, n_tokens=n_tokens)
+    return {"name": name, "codebook_size": K, "max_tokens": max_tokens, "n_tokens": n_tokens, "seed": seed,
+            "settings": _settings_json(settings), "logits": tensor_json(table),
+            "calls": calls, "codes": codes}
+
+
+def _masked_case(rand, name, N, C, K, seed, settings, inpaint):
+    rows = 2 if settings.guidance_scale != 1 else 1
+    table = rand.normal(0, 1.0, (settings.steps, rows, N, C, K)).astype(np.float32)
+    kept = editable = None
+    if inpaint:
+        kept = rand.integers(0, K, (N, C))
+        editable = np.zeros((N, C), bool)
+        editable[N // 3: N // 3 + max(1, N // 2)] = True
+        editable[0, C - 1] = True
+    calls = []
+
+    def model_fn(ids):
+        calls.append(ids.tolist())
+        return table[len(calls) - 1]
+
+    trace = []
+    tokens = sampling.generate_masked(model_fn, n_tokens=N, columns=C, codebook_size=K, seed=seed,
+                                      settings=settings, kept=kept, editable=editable, trace=trace)
+    return {"name": name, "n_tokens": N, "columns": C, "codebook_size": K, "seed": seed,
+            "settings": _settings_json(settings, masked=True),
+            "kept": None if kept is None else kept.tolist(),
+            "editable": None if editable is None else editable.tolist(),
+            "logits": tensor_json(table), "model_inputs": calls, "trace": trace, "tokens": tokens.tolist()}
+
+
+def build_sampling_goldens() -> dict:
+    rand = np.random.default_rng(20260513)
+    prng = []
+    for seed in (0, 1, 42, 123456789, 2**32 - 1):
+        rng = Mulberry32(seed)
+        uints = [rng.next_uint32() for _ in range(16)]
+        prng.append({"seed": seed, "uint32": uints, "float": [u / 4294967296.0 for u in uints]})
+    draws = []
+    for i, (name, cond, uncond, settings, banned, count) in enumerate(_draw_cases(rand)):
+        seed = 1000 + i
+        rng = Mulberry32(seed)
+        ids = [sampling.draw(cond, uncond, settings, rng, banned) for _ in range(count)]
+        draws.append({"name": name, "seed": seed, "cond": cond, "uncond": uncond,
+                      "settings": _settings_json(settings), "banned": banned, "ids": ids})
+    schedules = [{"editable": m, "steps": s, "masked": sampling.masked_schedule(m, s)}
+                 for m, s in ((1, 1), (3, 3), (10, 4), (49, 10), (294, 10), (882, 18), (7, 12), (5, 1))]
+    S = SamplerSettings
+    autoregressive = [
+        _ar_case(rand, "auto_plain", 6, 10, None, 7, S(), 1.0),
+        _ar_case(rand, "auto_guided_topk", 6, 10, None, 8, S(guidance_scale=2.0, top_k=3), 0.5),
+        _ar_case(rand, "fixed_duration", 6, 10, 7, 9, S(top_p=0.8), 3.0),
+        _ar_case(rand, "fixed_t0_end_banned", 6, 8, 8, 10, S(temperature=0), 5.0),
+        _ar_case(rand, "auto_reaches_max", 6, 5, None, 11, S(temperature=0.7), -5.0),
+    ]
+    masked = [
+        _masked_case(rand, "plain", 5, 3, 8, 21, S(steps=4), False),
+        _masked_case(rand, "guided_filtered", 6, 2, 8, 22, S(steps=5, guidance_scale=3.0, top_k=4, top_p=0.9), False),
+        _masked_case(rand, "t0", 4, 3, 6, 23, S(steps=3, temperature=0), False),
+        _masked_case(rand, "inpaint", 7, 3, 8, 24, S(steps=4, guidance_scale=2.0), True),
+        _masked_case(rand, "one_step", 3, 2, 5, 25, S(steps=1), False),
+    ]
+    return {"format": FORMAT_VERSION, "spec": "contracts/README.md#sampling", "prng": prng, "draws": draws,
+            "masked_schedules": schedules, "autoregressive": autoregressive, "masked": masked}
+
+
+def write_json(path: Path, obj: dict) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(obj, separators=(",", ":")) + "\n", encoding="utf-8")
+    return path
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=GOLDEN_DIR)
+    parser.add_argument("--bundle", type=Path, help="also write fixture_bundle.json for this bundle")
+    args = parser.parse_args(argv)
+    print(write_json(args.out / "sampling.json", build_sampling_goldens()))
+    if args.bundle is not None:
+        from .bundle_goldens import build_bundle_goldens
+
+        print(write_json(args.out / "fixture_bundle.json", build_bundle_goldens(args.bundle)))
+
+
+if __name__ == "__main__":
+    main()

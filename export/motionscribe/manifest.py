@@ -1,0 +1,194 @@
+"""Model bundle manifests: build, write and validate `manifest.json` against `contracts/manifest.schema.json`.
+
+A bundle is one folder holding `manifest.json` and the files it names. `validate_bundle` checks the schema and
+that every ONNX file the manifest names exists, has the recorded size and sha256, and has the I/O the manifest
+records and the contract (contracts/README.md) requires for its role.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import jsonschema
+import onnx
+
+from .skeleton import CONTRACTS_DIR
+
+SCHEMA_PATH = CONTRACTS_DIR / "manifest.schema.json"
+MANIFEST_NAME = "manifest.json"
+
+# Exact I/O names per role, from contracts/README.md.
+CONTRACT_IO = {
+    "text_encoder": (["input_ids", "attention_mask"], ["token_states", "sentence_embedding"]),
+    "tokenizer_encoder": (["motion"], ["tokens"]),
+    "tokenizer_decoder": (["tokens"], ["motion"]),
+    "autoregressive": (["token", "step", "text_states", "text_mask", "cache_k", "cache_v"],
+                       ["logits", "cache_k_out", "cache_v_out"]),
+    "masked": (["tokens", "text_states", "text_mask"], ["logits"]),
+    "length_estimator": (["sentence_embedding"], ["length_logits"]),
+}
+
+_ONNX_DTYPES = {
+    onnx.TensorProto.FLOAT: "float32",
+    onnx.TensorProto.INT64: "int64",
+    onnx.TensorProto.INT32: "int32",
+    onnx.TensorProto.BOOL: "bool",
+}
+
+
+class BundleError(ValueError):
+    pass
+
+
+def load_schema() -> dict:
+    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+
+
+def sha256_file(path: str | Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _tensor_info(value_info) -> dict:
+    tensor_type = value_info.type.tensor_type
+    if tensor_type.elem_type not in _ONNX_DTYPES:
+        raise BundleError(f"{value_info.name}: unsupported dtype {tensor_type.elem_type}")
+    shape = []
+    for dim in tensor_type.shape.dim:
+        if dim.HasField("dim_value"):
+            shape.append(int(dim.dim_value))
+        elif dim.HasField("dim_param"):
+            shape.append(dim.dim_param)
+        else:
+            raise BundleError(f"{value_info.name}: a dimension has neither a size nor a name")
+    return {"name": value_info.name, "dtype": _ONNX_DTYPES[tensor_type.elem_type], "shape": shape}
+
+
+def graph_io(model: onnx.ModelProto) -> tuple[list[dict], list[dict]]:
+    initializers = {init.name for init in model.graph.initializer}
+    inputs = [_tensor_info(v) for v in model.graph.input if v.name not in initializers]
+    outputs = [_tensor_info(v) for v in model.graph.output]
+    return inputs, outputs
+
+
+def onnx_opset(model: onnx.ModelProto) -> int:
+    return next(int(o.version) for o in model.opset_import if o.domain in ("", "ai.onnx"))
+
+
+def onnx_entry(path: str | Path, bundle_dir: str | Path | None = None) -> dict:
+    """Manifest `onnx_file` entry for an ONNX file, with I/O read from the graph itself."""
+    path = Path(path)
+    model = onnx.load(str(path), load_external_data=False)
+    inputs, outputs = graph_io(model)
+    file = path.name if bundle_dir is None else path.resolve().relative_to(Path(bundle_dir).resolve()).as_posix()
+    return {
+        "file": file,
+        "sha256": sha256_file(path),
+        "bytes": path.stat().st_size,
+        "opset": onnx_opset(model),
+        "inputs": inputs,
+        "outputs": outputs,
+    }
+
+
+def validate_manifest(manifest: dict) -> None:
+    """Schema check plus the cross-references the schema cannot express."""
+    try:
+        jsonschema.Draft7Validator(load_schema()).validate(manifest)
+    except jsonschema.ValidationError as err:
+        raise BundleError(f"manifest does not match the schema at {list(err.absolute_path)}: {err.message}") from err
+    tokenizers = {t["id"]: t for t in manifest["tokenizers"]}
+    if len(tokenizers) != len(manifest["tokenizers"]):
+        raise BundleError("tokenizer ids must be unique")
+    if len({g["id"] for g in manifest["generators"]}) != len(manifest["generators"]):
+        raise BundleError("generator ids must be unique")
+    for tok in manifest["tokenizers"]:
+        groups = tok.get("joint_groups")
+        if tok["kind"] == "joint2d":
+            if groups is None or len(groups) != tok["columns"]:
+                raise BundleError(f"tokenizer {tok['id']}: joint2d needs one joint group per column")
+        elif tok["columns"] != 1:
+            raise BundleError(f"tokenizer {tok['id']}: {tok['kind']} has one column")
+    for gen in manifest["generators"]:
+        tok = tokenizers.get(gen["tokenizer"])
+        if tok is None:
+            raise BundleError(f"generator {gen['id']}: unknown tokenizer {gen['tokenizer']!r}")
+        k = tok["codebook_size"]
+        specials = gen["special_tokens"]
+        expected = {"end": k, "begin": k + 1, "pad": k + 2} if gen["kind"] == "autoregressive" else {"mask": k, "pad": k + 1}
+        if specials != expected:
+            raise BundleError(f"generator {gen['id']}: special_tokens {specials} != {expected}")
+        if gen["kind"] == "autoregressive":
+            cache = gen.get("cache")
+            if cache is None or cache["length"] != gen["max_tokens"] + 1:
+                raise BundleError(f"generator {gen['id']}: cache.length must be max_tokens + 1")
+        elif "cache" in gen:
+            raise BundleError(f"generator {gen['id']}: only autoregressive generators have a cache")
+
+
+def _onnx_roles(manifest: dict):
+    yield "text_encoder", "text_encoder", manifest["text_encoder"]["onnx"]
+    for tok in manifest["tokenizers"]:
+        yield f"tokenizers[{tok['id']}].encoder", "tokenizer_encoder", tok["encoder"]
+        yield f"tokenizers[{tok['id']}].decoder", "tokenizer_decoder", tok["decoder"]
+    for gen in manifest["generators"]:
+        yield f"generators[{gen['id']}].onnx", gen["kind"], gen["onnx"]
+        if "length_estimator" in gen:
+            yield f"generators[{gen['id']}].length_estimator", "length_estimator", gen["length_estimator"]
+
+
+def validate_bundle(bundle_dir: str | Path) -> dict:
+    """Validate `<bundle_dir>/manifest.json` and every file it names; returns the manifest."""
+    bundle_dir = Path(bundle_dir)
+    manifest = json.loads((bundle_dir / MANIFEST_NAME).read_text(encoding="utf-8"))
+    validate_manifest(manifest)
+    for where, role, entry in _onnx_roles(manifest):
+        path = bundle_dir / entry["file"]
+        if not path.is_file():
+            raise BundleError(f"{where}: missing file {entry['file']}")
+        if path.stat().st_size != entry["bytes"]:
+            raise BundleError(f"{where}: {entry['file']} is {path.stat().st_size} bytes, manifest says {entry['bytes']}")
+        if sha256_file(path) != entry["sha256"]:
+            raise BundleError(f"{where}: sha256 of {entry['file']} does not match the manifest")
+        model = onnx.load(str(path), load_external_data=False)
+        inputs, outputs = graph_io(model)
+        for kind, actual, recorded in (("inputs", inputs, entry["inputs"]), ("outputs", outputs, entry["outputs"])):
+            if actual != recorded:
+                raise BundleError(f"{where}: graph {kind} {actual} differ from the manifest's {recorded}")
+        want_in, want_out = CONTRACT_IO[role]
+        if [t["name"] for t in inputs] != want_in or [t["name"] for t in outputs] != want_out:
+            raise BundleError(f"{where}: I/O names {[t['name'] for t in inputs]} -> {[t['name'] for t in outputs]}"
+                              f" differ from the contract {want_in} -> {want_out}")
+    tokenizer_dir = bundle_dir / manifest["text_encoder"]["tokenizer_dir"]
+    for name in ("tokenizer.json", "tokenizer_config.json"):
+        if not (tokenizer_dir / name).is_file():
+            raise BundleError(f"text_encoder.tokenizer_dir lacks {name}")
+    return manifest
+
+
+def build_manifest(*, id: str, title: str, motion: dict, text_encoder: dict, tokenizers: list[dict],
+                   generators: list[dict], provenance: dict, description: str | None = None,
+                   fixture: bool | None = None, metrics: dict | None = None) -> dict:
+    manifest = {"schema_version": 1, "id": id, "title": title}
+    if description is not None:
+        manifest["description"] = description
+    if fixture is not None:
+        manifest["fixture"] = fixture
+    manifest.update(skeleton="coco18", motion=motion, text_encoder=text_encoder, tokenizers=tokenizers,
+                    generators=generators)
+    if metrics is not None:
+        manifest["metrics"] = metrics
+    manifest["provenance"] = provenance
+    validate_manifest(manifest)
+    return manifest
+
+
+def write_manifest(bundle_dir: str | Path, manifest: dict) -> Path:
+    validate_manifest(manifest)
+    path = Path(bundle_dir) / MANIFEST_NAME
+    path.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    return path
