@@ -1,0 +1,44 @@
+import { readFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import path from 'node:path';
+import { defineConfig, type Plugin } from 'vite';
+import react from '@vitejs/plugin-react';
+
+// Cross-origin isolation lets ORT use SharedArrayBuffer threads; everything we load is same-origin.
+const isolationHeaders = {
+  'Cross-Origin-Opener-Policy': 'same-origin',
+  'Cross-Origin-Embedder-Policy': 'require-corp',
+};
+
+// ORT's WASM runtime, served from our own origin at <base>ort/ (never a CDN): straight from
+// node_modules on the dev server, emitted into the build for `vite preview` and deployment.
+const ORT_FILES = { 'ort-wasm-simd-threaded.wasm': 'application/wasm', 'ort-wasm-simd-threaded.mjs': 'text/javascript' };
+function ortWasm(): Plugin {
+  const dist = path.dirname(createRequire(import.meta.url).resolve('onnxruntime-web/ort-wasm-simd-threaded.wasm'));
+  return {
+    name: 'motionscribe-ort-wasm',
+    configureServer(server) {
+      server.middlewares.use((req, res, next) => {
+        const name = req.url?.split('?')[0].match(/\/ort\/([^/]+)$/)?.[1];
+        if (!name || !(name in ORT_FILES)) return next();
+        res.setHeader('Content-Type', ORT_FILES[name as keyof typeof ORT_FILES]);
+        for (const [k, v] of Object.entries(isolationHeaders)) res.setHeader(k, v);
+        res.end(readFileSync(path.join(dist, name)));
+      });
+    },
+    generateBundle() {
+      for (const name of Object.keys(ORT_FILES)) {
+        this.emitFile({ type: 'asset', fileName: `ort/${name}`, source: readFileSync(path.join(dist, name)) });
+      }
+    },
+  };
+}
+
+export default defineConfig({
+  plugins: [react(), ortWasm()],
+  server: { headers: isolationHeaders },
+  preview: { headers: isolationHeaders },
+  worker: { format: 'es' },
+  optimizeDeps: { exclude: ['onnxruntime-web'] },
+  build: { target: 'es2022', chunkSizeWarningLimit: 4096 },
+});

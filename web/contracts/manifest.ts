@@ -1,0 +1,159 @@
+// A model bundle's manifest.json: types, validation against contracts/manifest.schema.json (the one
+// source of truth), the cross-field rules a JSON Schema cannot say, and a check that every named file exists.
+import Ajv, { type ErrorObject } from 'ajv';
+import schema from '../../contracts/manifest.schema.json';
+import type { Loader } from '../engine/loader';
+
+export type Dtype = 'float32' | 'int64' | 'int32' | 'bool';
+export interface TensorSpec { name: string; dtype: Dtype; shape: (number | string)[] }
+export interface OnnxFile {
+  file: string; sha256: string; bytes: number; opset?: number;
+  inputs: TensorSpec[]; outputs: TensorSpec[];
+}
+export interface TokenizerSpec {
+  id: string; kind: 'conv1d' | 'conv2d' | 'joint2d'; codebook_size: number; downsample: number;
+  columns: number; joint_groups?: number[][]; parameters?: number; encoder: OnnxFile; decoder: OnnxFile;
+}
+export interface GeneratorDefaults {
+  temperature?: number; top_k?: number; top_p?: number; guidance_scale?: number; steps?: number;
+}
+export interface GeneratorSpec {
+  id: string; title: string; kind: 'autoregressive' | 'masked'; tokenizer: string;
+  special_tokens: Record<string, number>; max_tokens: number; parameters?: number;
+  cache?: { layers: number; heads: number; length: number; head_dim: number };
+  onnx: OnnxFile; length_estimator?: OnnxFile; defaults: GeneratorDefaults;
+}
+export interface Manifest {
+  schema_version: 1; id: string; title: string; description?: string; fixture?: boolean; skeleton: 'coco18';
+  motion: {
+    fps: number; max_frames: number; min_frames?: number; joints: 18;
+    normalisation: { origin: string; unit: string; y_axis: 'down' | 'up'; mean?: number[][]; std?: number[][] };
+  };
+  text_encoder: { name: string; tokenizer_dir: string; max_tokens: number; hidden_size: number; pooling: 'mean'; onnx: OnnxFile };
+  tokenizers: TokenizerSpec[];
+  generators: GeneratorSpec[];
+  metrics?: { source?: string; values?: Record<string, number> };
+  provenance: {
+    data: string; licence: string; commercial_use: boolean; citation?: string; created?: string;
+    code_version?: string; notes?: string;
+  };
+}
+
+export class ManifestError extends Error {
+  constructor(readonly file: string, readonly problems: string[]) {
+    super(`${file}: ${problems.length === 1 ? problems[0] : `\n  - ${problems.join('\n  - ')}`}`);
+    this.name = 'ManifestError';
+  }
+}
+
+const ajv = new Ajv({ allErrors: true, strict: true });
+const validateSchema = ajv.compile<Manifest>(schema);
+
+function describe(error: ErrorObject): string {
+  const at = error.instancePath === '' ? 'the manifest' : `field ${error.instancePath}`;
+  switch (error.keyword) {
+    case 'required': return `${at} is missing required field "${error.params.missingProperty}"`;
+    case 'additionalProperties': return `${at} has unknown field "${error.params.additionalProperty}"`;
+    case 'enum': return `${at} must be one of ${(error.params.allowedValues as unknown[]).map((v) => JSON.stringify(v)).join(', ')}`;
+    case 'const': return `${at} must be ${JSON.stringify(error.params.allowedValue)}`;
+    default: return `${at} ${error.message ?? 'is invalid'}`;
+  }
+}
+
+/** Validates parsed JSON as a manifest; `file` names it in error messages. */
+export function validateManifest(json: unknown, file: string): Manifest {
+  if (!validateSchema(json)) {
+    // oneOf/anyOf failures repeat their branches' errors; the branch errors already say what is wrong.
+    const errors = (validateSchema.errors ?? []).filter((e) => e.keyword !== 'oneOf' && e.keyword !== 'anyOf');
+    throw new ManifestError(file, [...new Set(errors.map(describe))].slice(0, 8));
+  }
+  const problems = crossFieldProblems(json);
+  if (problems.length) throw new ManifestError(file, problems);
+  return json;
+}
+
+const REQUIRED_SPECIALS = { autoregressive: ['end', 'begin', 'pad'], masked: ['mask', 'pad'] } as const;
+
+function crossFieldProblems(m: Manifest): string[] {
+  const problems: string[] = [];
+  const duplicates = (ids: string[]) => ids.filter((id, i) => ids.indexOf(id) !== i);
+  for (const id of duplicates(m.tokenizers.map((t) => t.id))) problems.push(`tokenizer id "${id}" is used twice`);
+  for (const id of duplicates(m.generators.map((g) => g.id))) problems.push(`generator id "${id}" is used twice`);
+  m.generators.forEach((g, i) => {
+    const at = `field /generators/${i} ("${g.id}")`;
+    const tokenizer = m.tokenizers.find((t) => t.id === g.tokenizer);
+    if (!tokenizer) {
+      problems.push(`${at} names tokenizer "${g.tokenizer}", which is not in /tokenizers`);
+      return;
+    }
+    const codes = tokenizer.codebook_size;
+    for (const name of REQUIRED_SPECIALS[g.kind]) {
+      const id = g.special_tokens[name];
+      if (id === undefined) problems.push(`${at} is missing special_tokens.${name}`);
+      else if (id < codes) problems.push(`${at} special_tokens.${name} = ${id} collides with codes 0..${codes - 1}`);
+    }
+    if (g.kind === 'autoregressive') {
+      if (!g.cache) problems.push(`${at} is autoregressive but has no "cache"`);
+      else if (g.cache.length < g.max_tokens + 1) {
+        problems.push(`${at} cache.length ${g.cache.length} is less than max_tokens + 1 (${g.max_tokens + 1})`);
+      }
+      if (tokenizer.columns !== 1) problems.push(`${at} is autoregressive but its tokenizer has ${tokenizer.columns} columns`);
+    }
+  });
+  return problems;
+}
+
+export interface BundleFile { role: string; file: string; bytes?: number }
+
+/** Every file the manifest names (paths relative to the bundle folder), with the size it should have. */
+export function bundleFiles(m: Manifest): BundleFile[] {
+  const files: BundleFile[] = [
+    { role: 'text encoder', file: m.text_encoder.onnx.file, bytes: m.text_encoder.onnx.bytes },
+    { role: 'text tokenizer', file: joinRelative(m.text_encoder.tokenizer_dir, 'tokenizer.json') },
+    { role: 'text tokenizer config', file: joinRelative(m.text_encoder.tokenizer_dir, 'tokenizer_config.json') },
+  ];
+  for (const t of m.tokenizers) {
+    files.push({ role: `tokenizer "${t.id}" encoder`, file: t.encoder.file, bytes: t.encoder.bytes });
+    files.push({ role: `tokenizer "${t.id}" decoder`, file: t.decoder.file, bytes: t.decoder.bytes });
+  }
+  for (const g of m.generators) {
+    files.push({ role: `generator "${g.id}"`, file: g.onnx.file, bytes: g.onnx.bytes });
+    if (g.length_estimator) {
+      files.push({ role: `generator "${g.id}" length estimator`, file: g.length_estimator.file, bytes: g.length_estimator.bytes });
+    }
+  }
+  return files;
+}
+
+function joinRelative(dir: string, name: string): string {
+  return dir === '' || dir === '.' ? name : `${dir.replace(/\/+$/, '')}/${name}`;
+}
+
+/** Checks that each file named by the manifest exists next to it with the declared size. */
+export async function checkBundleFiles(m: Manifest, manifestLocation: string, loader: Loader): Promise<void> {
+  const results = await Promise.all(bundleFiles(m).map(async (f) => {
+    const location = loader.resolve(manifestLocation, f.file);
+    const size = await loader.size(location);
+    if (size === null) return `${f.role} file "${f.file}" is missing (looked for ${location})`;
+    if (f.bytes !== undefined && size !== f.bytes) {
+      return `${f.role} file "${f.file}" is ${size} bytes, the manifest says ${f.bytes}`;
+    }
+    return null;
+  }));
+  const problems = results.filter((p): p is string => p !== null);
+  if (problems.length) throw new ManifestError(manifestLocation, problems);
+}
+
+/** Reads, parses, validates and file-checks a manifest. */
+export async function loadManifest(manifestLocation: string, loader: Loader): Promise<Manifest> {
+  const text = await loader.readText(manifestLocation);
+  let json: unknown;
+  try {
+    json = JSON.parse(text);
+  } catch (err) {
+    throw new ManifestError(manifestLocation, [`is not valid JSON (${(err as Error).message})`]);
+  }
+  const manifest = validateManifest(json, manifestLocation);
+  await checkBundleFiles(manifest, manifestLocation, loader);
+  return manifest;
+}
