@@ -1,0 +1,176 @@
+"""Export the frozen MiniLM text encoder to ONNX: fp32 for Python, weight-only int8 for the browser.
+
+    uv run python -m motionscribe.text.export                      # both, default paths
+    uv run python -m motionscribe.text.export --fp32 /tmp/m.onnx --bundle-dir /tmp/minilm
+
+Why weight-only int8 rather than onnxruntime's quantize_dynamic: dynamic quantisation also rounds every
+activation to uint8 with one scale per tensor, and MiniLM's feed-forward activations have outlier
+channels, so per-tensor activation scales cost sentence-embedding cosine (measured 0.972 per-tensor,
+0.989 per-channel weights, on motion captions; the contract asks >= 0.995). Storing only the weights as
+int8 (symmetric, one scale per output channel; the word-embedding table one scale per row) keeps
+activations in fp32: cosine stays >= 0.999. The graph dequantises with Cast + Mul on initializers, which
+onnxruntime (native and web) constant-folds at session creation, so inference runs the plain fp32 graph
+(no MatMulInteger / DynamicQuantizeLinear kernels needed) from a file a quarter of the size.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import onnx
+import torch
+from onnx import helper, numpy_helper
+
+from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, load_encoder, model_dir
+
+REPO_ROOT = Path(__file__).resolve().parents[3]
+DEFAULT_FP32 = REPO_ROOT / "data" / "minilm-fp32.onnx"
+DEFAULT_BUNDLE = REPO_ROOT / "public" / "models" / "minilm"
+INT8_FILE = "text_encoder.int8.onnx"
+OPSET = 17
+INPUTS = ["input_ids", "attention_mask"]
+OUTPUTS = ["token_states", "sentence_embedding"]
+# Tensors smaller than this stay fp32: biases, norms, positions; int8 would save little and cost accuracy.
+MIN_QUANTISED_ELEMENTS = 100_000
+
+
+def export_fp32(path: Path) -> Path:
+    encoder = load_encoder()
+    ids = torch.tensor([[101, 1037, 2711, 7365, 102, 0], [101, 2619, 14523, 2091, 2067, 102]])
+    mask = (ids != 0).long()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dynamic = {"input_ids": {0: "B", 1: "L"}, "attention_mask": {0: "B", 1: "L"},
+               "token_states": {0: "B", 1: "L"}, "sentence_embedding": {0: "B"}}
+    torch.onnx.export(encoder, (ids, mask), str(path), input_names=INPUTS, output_names=OUTPUTS,
+                      dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
+    onnx.checker.check_model(str(path))
+    return path
+
+
+def _symmetric_int8(weight: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """int8 codes and float32 scales (broadcastable to weight) with one scale per slice along axis."""
+    reduce_axes = tuple(a for a in range(weight.ndim) if a != axis)
+    peak = np.abs(weight).max(axis=reduce_axes, keepdims=True)
+    scale = np.where(peak > 0, peak / 127.0, 1.0).astype(np.float32)
+    codes = np.clip(np.rint(weight / scale), -127, 127).astype(np.int8)
+    return codes, scale
+
+
+def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
+    """Replace large MatMul weights (per output column) and Gather tables (per row) by int8 + Cast + Mul."""
+    graph = model.graph
+    initializers = {init.name: init for init in graph.initializer}
+    # Which axis keeps its own scale: MatMul B is [in, out] (per output); a Gather table [rows, H] (per row).
+    targets: dict[str, int] = {}
+    for node in graph.node:
+        if node.op_type == "MatMul" and node.input[1] in initializers:
+            targets[node.input[1]] = 1
+        elif node.op_type == "Gather" and node.input[0] in initializers:
+            targets[node.input[0]] = 0
+    dequantise_nodes = []
+    for name, axis in targets.items():
+        weight = numpy_helper.to_array(initializers[name])
+        if weight.ndim != 2 or weight.size < MIN_QUANTISED_ELEMENTS or weight.dtype != np.float32:
+            continue
+        codes, scale = _symmetric_int8(weight, axis)
+        graph.initializer.remove(initializers[name])
+        graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
+                                  numpy_helper.from_array(scale, f"{name}_scale")])
+        dequantise_nodes += [
+            helper.make_node("Cast", [f"{name}_int8"], [f"{name}_cast"], to=onnx.TensorProto.FLOAT, name=f"{name}_Cast"),
+            helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise"),
+        ]
+    # Dequantisation first keeps the node list topologically sorted.
+    nodes = dequantise_nodes + list(graph.node)
+    del graph.node[:]
+    graph.node.extend(nodes)
+    onnx.checker.check_model(model)
+    return model
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _tokenizer_files(bundle_dir: Path) -> None:
+    """tokenizer.json / config / special tokens for transformers.js, truncating at MAX_TOKENS, no fixed padding."""
+    source = model_dir()
+    tokenizer = json.loads((source / "tokenizer.json").read_text())
+    # The upstream file pads every text to 128; we feed one caption (or a padded batch) at its own length.
+    tokenizer["padding"] = None
+    tokenizer["truncation"] = {"direction": "Right", "max_length": MAX_TOKENS, "strategy": "LongestFirst", "stride": 0}
+    (bundle_dir / "tokenizer.json").write_text(json.dumps(tokenizer, ensure_ascii=False))
+    config = json.loads((source / "tokenizer_config.json").read_text())
+    config["model_max_length"] = MAX_TOKENS
+    (bundle_dir / "tokenizer_config.json").write_text(json.dumps(config, indent=1) + "\n")
+    shutil.copyfile(source / "special_tokens_map.json", bundle_dir / "special_tokens_map.json")
+
+
+NOTICE = """all-MiniLM-L6-v2 text encoder, as used by MotionScribe
+=====================================================
+
+text_encoder.int8.onnx, tokenizer.json, tokenizer_config.json and special_tokens_map.json are derived from
+sentence-transformers/all-MiniLM-L6-v2 (https://huggingface.co/sentence-transformers/all-MiniLM-L6-v2),
+licensed under the Apache License, Version 2.0 (see LICENSE in this folder). The model is based on
+nreimers/MiniLM-L6-H384-uncased (Microsoft MiniLM) fine-tuned by the sentence-transformers authors.
+
+Modifications by MotionScribe (export/motionscribe/text/export.py):
+- the BERT weights were re-exported to ONNX with mean pooling and L2 normalisation inside the graph and
+  renamed inputs/outputs (input_ids, attention_mask -> token_states, sentence_embedding);
+- large weight matrices are stored as int8 with per-channel scales (weight-only quantisation);
+- the tokenizer truncates at {max_tokens} tokens and does not pad to a fixed length.
+"""
+
+
+def write_browser_bundle(fp32_path: Path, bundle_dir: Path) -> dict:
+    bundle_dir.mkdir(parents=True, exist_ok=True)
+    int8_path = bundle_dir / INT8_FILE
+    model = quantise_weights(onnx.load(str(fp32_path)))
+    model.producer_name = "motionscribe.text.export"
+    onnx.save(model, str(int8_path))
+    _tokenizer_files(bundle_dir)
+    (bundle_dir / "NOTICE").write_text(NOTICE.format(max_tokens=MAX_TOKENS))
+    licence = Path(__file__).with_name("APACHE-2.0.txt")
+    shutil.copyfile(licence, bundle_dir / "LICENSE")
+    info = {
+        "name": NAME,
+        "tokenizer_dir": ".",
+        "max_tokens": MAX_TOKENS,
+        "hidden_size": HIDDEN_SIZE,
+        "pooling": "mean",
+        "quantisation": "weight-only int8, symmetric, per output channel (MatMul) / per row (embedding table)",
+        "onnx": {
+            "file": INT8_FILE,
+            "sha256": sha256(int8_path),
+            "bytes": int8_path.stat().st_size,
+            "opset": OPSET,
+            "inputs": [{"name": "input_ids", "dtype": "int64", "shape": ["B", "L"]},
+                       {"name": "attention_mask", "dtype": "int64", "shape": ["B", "L"]}],
+            "outputs": [{"name": "token_states", "dtype": "float32", "shape": ["B", "L", HIDDEN_SIZE]},
+                        {"name": "sentence_embedding", "dtype": "float32", "shape": ["B", HIDDEN_SIZE]}],
+        },
+    }
+    # A manifest's text_encoder entry, with paths relative to this folder (bundles prefix their own path).
+    (bundle_dir / "text_encoder.json").write_text(json.dumps(info, indent=1) + "\n")
+    return info
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fp32", type=Path, default=DEFAULT_FP32, help="fp32 ONNX (git-ignored, ~90 MB)")
+    parser.add_argument("--bundle-dir", type=Path, default=DEFAULT_BUNDLE, help="browser files (int8 ONNX + tokenizer)")
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    export_fp32(args.fp32)
+    info = write_browser_bundle(args.fp32, args.bundle_dir)
+    print(f"fp32: {args.fp32} ({args.fp32.stat().st_size / 1e6:.1f} MB)")
+    print(f"int8: {args.bundle_dir / INT8_FILE} ({info['onnx']['bytes'] / 1e6:.1f} MB, sha256 {info['onnx']['sha256'][:12]})")
+
+
+if __name__ == "__main__":
+    main()
