@@ -1,7 +1,7 @@
 import { readFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import path from 'node:path';
-import { defineConfig, type Plugin } from 'vite';
+import { defaultClientConditions, defineConfig, type Plugin } from 'vite';
 import react from '@vitejs/plugin-react';
 
 // Cross-origin isolation lets ORT use SharedArrayBuffer threads; everything we load is same-origin.
@@ -36,6 +36,9 @@ function ortWasm(): Plugin {
 
 export default defineConfig({
   plugins: [react(), ortWasm()],
+  // ORT's "extern wasm" builds load ort-wasm-simd-threaded.{mjs,wasm} from wasmPaths at run time instead of
+  // embedding `new URL('*.wasm', import.meta.url)`, which would make Vite emit extra 14-27 MB copies.
+  resolve: { conditions: ['onnxruntime-web-use-extern-wasm', ...defaultClientConditions] },
   server: { headers: isolationHeaders },
   preview: { headers: isolationHeaders },
   worker: { format: 'es' },

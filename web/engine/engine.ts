@@ -1,0 +1,214 @@
+// The engine: one model bundle, loaded from its manifest, turned into text -> COCO-18 motion.
+import { loadManifest, type GeneratorSpec, type Manifest } from '../contracts/manifest';
+import { AUTOREGRESSIVE_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
+import { fetchLoader, type Loader } from './loader';
+import { mulberry32, type SamplingOptions } from './sampling';
+import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
+import { TextEncoderModel, TextInputError } from './text';
+import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
+
+export interface LoadProgress { stage: 'manifest' | 'file'; file?: string; done: number; total: number }
+export interface GenerateProgress { stage: 'text' | 'generate' | 'decode'; done: number; total: number }
+
+export interface EngineOptions {
+  loader?: Loader;
+  runtime?: RuntimeOptions;
+  onProgress?: (p: LoadProgress) => void;
+}
+
+export interface GenerateRequest {
+  text: string;
+  /** Generator id; the manifest's first generator when omitted. */
+  generator?: string;
+  seconds: number | 'auto';
+  seed: number;
+  temperature?: number;
+  topK?: number;
+  topP?: number;
+  guidance?: number;
+  /** Masked generators: decoding iterations. */
+  steps?: number;
+  /** Masked generators: regenerate only `editable` positions of `tokens` (flat [N*columns]). */
+  inpaint?: { tokens: Int32Array; editable: Uint8Array };
+}
+
+export interface GenerateResult {
+  /** [frameCount, 18, 2] in motion units. */
+  frames: Float32Array;
+  frameCount: number;
+  fps: number;
+  /** Flat [timeSteps, columns] codes. */
+  tokens: Int32Array;
+  columns: number;
+  generator: string;
+  seed: number;
+  timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
+}
+
+export class GenerateRequestError extends Error {
+  constructor(message: string) {
+    super(message);
+    this.name = 'GenerateRequestError';
+  }
+}
+
+export { TextInputError };
+
+const now = () => performance.now();
+
+export class Engine {
+  private readonly generators = new Map<string, Promise<Generator>>();
+  private readonly tokenizers = new Map<string, Promise<MotionTokenizer>>();
+
+  private constructor(
+    readonly manifest: Manifest,
+    readonly manifestLocation: string,
+    private readonly loader: Loader,
+    private readonly text: TextEncoderModel,
+    private readonly onProgress: (p: LoadProgress) => void,
+  ) {}
+
+  /** Loads and checks the manifest, the text encoder and the first generator (others load on first use). */
+  static async load(manifestLocation: string, options: EngineOptions = {}): Promise<Engine> {
+    const loader = options.loader ?? fetchLoader();
+    const onProgress = options.onProgress ?? (() => {});
+    configureRuntime(options.runtime);
+    onProgress({ stage: 'manifest', done: 0, total: 1 });
+    const manifest = await loadManifest(manifestLocation, loader);
+    onProgress({ stage: 'manifest', done: 1, total: 1 });
+    const folder = loader.folderOf(manifestLocation);
+    const textBytes = await loader.read(loader.resolve(manifestLocation, manifest.text_encoder.onnx.file));
+    const text = await TextEncoderModel.create(manifest, folder, textBytes);
+    const engine = new Engine(manifest, manifestLocation, loader, text, onProgress);
+    await engine.generator(manifest.generators[0].id);
+    return engine;
+  }
+
+  private async session(file: { file: string } & Parameters<typeof createSession>[1], role: string,
+    io: { inputs: readonly string[]; outputs: readonly string[] }): Promise<ort.InferenceSession> {
+    this.onProgress({ stage: 'file', file: file.file, done: 0, total: 1 });
+    const bytes = await this.loader.read(this.loader.resolve(this.manifestLocation, file.file));
+    const session = await createSession(bytes, file, role, io);
+    this.onProgress({ stage: 'file', file: file.file, done: 1, total: 1 });
+    return session;
+  }
+
+  tokenizer(id: string): Promise<MotionTokenizer> {
+    let pending = this.tokenizers.get(id);
+    if (!pending) {
+      const spec = this.manifest.tokenizers.find((t) => t.id === id);
+      if (!spec) throw new GenerateRequestError(`This bundle has no tokenizer "${id}"`);
+      let encoder: Promise<ort.InferenceSession> | null = null;
+      const loadEncoder = () => (encoder ??= this.session(spec.encoder, `tokenizer "${id}" encoder`, TOKENIZER_ENCODER_IO));
+      pending = this.session(spec.decoder, `tokenizer "${id}" decoder`, TOKENIZER_DECODER_IO)
+        .then((decoder) => new MotionTokenizer(spec, decoder, loadEncoder));
+      this.tokenizers.set(id, pending);
+      pending.catch(() => this.tokenizers.delete(id));
+    }
+    return pending;
+  }
+
+  generatorSpec(id?: string): GeneratorSpec {
+    const spec = id === undefined ? this.manifest.generators[0] : this.manifest.generators.find((g) => g.id === id);
+    if (!spec) {
+      throw new GenerateRequestError(`This bundle has no generator "${id}" (it has ${this.manifest.generators.map((g) => g.id).join(', ')})`);
+    }
+    return spec;
+  }
+
+  generator(id?: string): Promise<Generator> {
+    const spec = this.generatorSpec(id);
+    let pending = this.generators.get(spec.id);
+    if (!pending) {
+      const tokenizerSpec = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!;
+      const role = `generator "${spec.id}"`;
+      pending = (async (): Promise<Generator> => {
+        await this.tokenizer(spec.tokenizer);
+        if (spec.kind === 'autoregressive') {
+          return new AutoregressiveGenerator(spec, tokenizerSpec, await this.session(spec.onnx, role, AUTOREGRESSIVE_IO));
+        }
+        const [session, lengthEstimator] = await Promise.all([
+          this.session(spec.onnx, role, MASKED_IO),
+          spec.length_estimator ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO) : null,
+        ]);
+        return new MaskedGenerator(spec, tokenizerSpec, session, lengthEstimator);
+      })();
+      this.generators.set(spec.id, pending);
+      pending.catch(() => this.generators.delete(spec.id));
+    }
+    return pending;
+  }
+
+  /** Token count for a duration: round(seconds * fps / downsample), clamped to 1..max_tokens. */
+  tokensForSeconds(spec: GeneratorSpec, seconds: number): number {
+    if (!Number.isFinite(seconds) || seconds <= 0) throw new GenerateRequestError(`Duration must be a positive number of seconds, got ${seconds}`);
+    const downsample = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!.downsample;
+    const n = Math.round((seconds * this.manifest.motion.fps) / downsample);
+    return Math.max(1, Math.min(spec.max_tokens, n));
+  }
+
+  samplingOptions(spec: GeneratorSpec, req: GenerateRequest): SamplingOptions & { steps: number } {
+    const d = spec.defaults;
+    const opts = {
+      temperature: req.temperature ?? d.temperature ?? 1,
+      topK: req.topK ?? d.top_k ?? 0,
+      topP: req.topP ?? d.top_p ?? 1,
+      guidance: req.guidance ?? d.guidance_scale ?? 1,
+      steps: req.steps ?? d.steps ?? 10,
+    };
+    const bad = (what: string) => { throw new GenerateRequestError(what); };
+    if (!(opts.temperature >= 0)) bad(`Temperature must be 0 or more, got ${opts.temperature}`);
+    if (!Number.isInteger(opts.topK) || opts.topK < 0) bad(`Top-k must be a whole number, 0 or more, got ${opts.topK}`);
+    if (!(opts.topP > 0 && opts.topP <= 1)) bad(`Top-p must be in (0, 1], got ${opts.topP}`);
+    if (!(opts.guidance >= 0)) bad(`Guidance must be 0 or more, got ${opts.guidance}`);
+    if (!Number.isInteger(opts.steps) || opts.steps < 1) bad(`Steps must be a whole number, 1 or more, got ${opts.steps}`);
+    return opts;
+  }
+
+  async generate(req: GenerateRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
+    const start = now();
+    const spec = this.generatorSpec(req.generator);
+    if (!Number.isInteger(req.seed)) throw new GenerateRequestError(`Seed must be a whole number, got ${req.seed}`);
+    const opts = this.samplingOptions(spec, req);
+    const tokenized = this.text.tokenize(req.text);
+    const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
+
+    onProgress({ stage: 'text', done: 0, total: 1 });
+    const text = await this.text.encodeTokens(tokenized);
+    const textDone = now();
+    onProgress({ stage: 'text', done: 1, total: 1 });
+
+    const rng = mulberry32(req.seed);
+    const trace = { onProgress: (done: number, total: number) => onProgress({ stage: 'generate', done, total }) };
+    let codes: Int32Array;
+    if (generator.kind === 'autoregressive') {
+      if (req.inpaint) throw new GenerateRequestError('Inpainting needs a masked generator');
+      const length = req.seconds === 'auto' ? null : this.tokensForSeconds(spec, req.seconds);
+      codes = await generator.generate(text, length, opts, rng, trace);
+      if (codes.length === 0) throw new Error('The model ended the motion before its first token; try another seed or a fixed duration');
+    } else {
+      const C = generator.tokenizer.columns;
+      let length: number;
+      if (req.inpaint) length = req.inpaint.tokens.length / C;
+      else if (req.seconds === 'auto') length = await generator.estimateLength(text);
+      else length = this.tokensForSeconds(spec, req.seconds);
+      codes = await generator.generate(text, { length, steps: opts.steps, kept: req.inpaint?.tokens, editable: req.inpaint?.editable }, opts, rng, trace);
+    }
+    const generated = now();
+
+    onProgress({ stage: 'decode', done: 0, total: 1 });
+    const frames = await tokenizer.decode(codes);
+    const end = now();
+    onProgress({ stage: 'decode', done: 1, total: 1 });
+    return {
+      frames,
+      frameCount: frames.length / 36,
+      fps: this.manifest.motion.fps,
+      tokens: codes,
+      columns: tokenizer.spec.columns,
+      generator: spec.id,
+      seed: req.seed,
+      timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
+    };
+  }
+}

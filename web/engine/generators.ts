@@ -1,0 +1,139 @@
+// The two generator kinds: ONNX plumbing around the seeded loops of sampling.ts.
+import type { GeneratorSpec, TokenizerSpec } from '../contracts/manifest';
+import { finiteFloats, float32Tensor, int64Tensor, type ort } from './session';
+import { argmax, sampleAutoregressive, sampleMasked, type Logits, type Rng, type SamplingOptions } from './sampling';
+import type { TextCondition } from './text';
+
+export const AUTOREGRESSIVE_IO = {
+  inputs: ['token', 'step', 'text_states', 'text_mask', 'cache_k', 'cache_v'],
+  outputs: ['logits', 'cache_k_out', 'cache_v_out'],
+} as const;
+export const MASKED_IO = { inputs: ['tokens', 'text_states', 'text_mask'], outputs: ['logits'] } as const;
+export const LENGTH_ESTIMATOR_IO = { inputs: ['sentence_embedding'], outputs: ['length_logits'] } as const;
+
+/** Text inputs for a batch of 1 (cond) or 2 (cond, then uncond with an all-zero mask). */
+export function textBatch(text: TextCondition, guided: boolean): { text_states: ort.Tensor; text_mask: ort.Tensor } {
+  const { length: L, hidden: H } = text;
+  if (!guided) {
+    return { text_states: float32Tensor(text.tokenStates, [1, L, H]), text_mask: int64Tensor(text.mask, [1, L]) };
+  }
+  const states = new Float32Array(2 * L * H);
+  states.set(text.tokenStates, 0);
+  states.set(text.tokenStates, L * H);
+  return {
+    text_states: float32Tensor(states, [2, L, H]),
+    text_mask: int64Tensor([...text.mask, ...new Array<number>(L).fill(0)], [2, L]),
+  };
+}
+
+function splitRows(data: Float32Array, guided: boolean): Logits {
+  if (!guided) return { cond: data, uncond: null };
+  const half = data.length / 2;
+  return { cond: data.subarray(0, half), uncond: data.subarray(half) };
+}
+
+export interface StepTrace {
+  /** Called after each model call with the raw logits (for parity tests and progress). */
+  onLogits?: (call: number, logits: Float32Array) => void;
+  onProgress?: (done: number, total: number) => void;
+}
+
+export class AutoregressiveGenerator {
+  readonly kind = 'autoregressive';
+  constructor(readonly spec: GeneratorSpec, readonly tokenizer: TokenizerSpec, private readonly session: ort.InferenceSession) {}
+
+  async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
+    const cache = this.spec.cache!;
+    const guided = opts.guidance !== 1;
+    const B = guided ? 2 : 1;
+    const cacheDims = [cache.layers, B, cache.heads, cache.length, cache.head_dim];
+    const cacheSize = cacheDims.reduce((a, b) => a * b, 1);
+    let cacheK = float32Tensor(new Float32Array(cacheSize), cacheDims);
+    let cacheV = float32Tensor(new Float32Array(cacheSize), cacheDims);
+    const textInputs = textBatch(text, guided);
+    const special = this.spec.special_tokens;
+    const total = length ?? this.spec.max_tokens;
+    const codes = await sampleAutoregressive(
+      { end: special.end, begin: special.begin, pad: special.pad, maxTokens: this.spec.max_tokens, fixedLength: length },
+      opts,
+      rng,
+      async (token, s) => {
+        const out = await this.session.run({
+          token: int64Tensor(new Array<number>(B).fill(token), [B, 1]),
+          step: int64Tensor([s], [1]),
+          ...textInputs,
+          cache_k: cacheK,
+          cache_v: cacheV,
+        });
+        cacheK = out.cache_k_out;
+        cacheV = out.cache_v_out;
+        const logits = finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
+        trace.onLogits?.(s, logits);
+        trace.onProgress?.(s + 1, total);
+        return splitRows(logits, guided);
+      },
+    );
+    return Int32Array.from(codes);
+  }
+}
+
+export interface MaskedRequest {
+  /** Time steps N. */
+  length: number;
+  steps: number;
+  /** Inpainting: flat [N*C] tokens to keep and a flat [N*C] editable mask (1 = regenerate). */
+  kept?: Int32Array;
+  editable?: Uint8Array;
+}
+
+export class MaskedGenerator {
+  readonly kind = 'masked';
+  constructor(
+    readonly spec: GeneratorSpec,
+    readonly tokenizer: TokenizerSpec,
+    private readonly session: ort.InferenceSession,
+    private readonly lengthEstimator: ort.InferenceSession | null,
+  ) {}
+
+  get canEstimateLength(): boolean {
+    return this.lengthEstimator !== null;
+  }
+
+  /** Most likely token count for a sentence (index i of length_logits means i+1 tokens). */
+  async estimateLength(text: TextCondition): Promise<number> {
+    if (!this.lengthEstimator) throw new Error(`Generator "${this.spec.id}" has no length estimator; choose a duration in seconds`);
+    const out = await this.lengthEstimator.run({ sentence_embedding: float32Tensor(text.sentenceEmbedding, [1, text.hidden]) });
+    const logits = finiteFloats(out.length_logits, `generator "${this.spec.id}" length_logits`);
+    return Math.min(argmax(logits) + 1, this.spec.max_tokens);
+  }
+
+  async generate(text: TextCondition, request: MaskedRequest, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
+    const N = request.length;
+    if (!Number.isInteger(N) || N < 1 || N > this.spec.max_tokens) throw new Error(`Token count ${N} is outside 1..${this.spec.max_tokens}`);
+    const C = this.tokenizer.columns;
+    const K = this.tokenizer.codebook_size;
+    const guided = opts.guidance !== 1;
+    const B = guided ? 2 : 1;
+    const textInputs = textBatch(text, guided);
+    let call = 0;
+    return sampleMasked(
+      { length: N, columns: C, codebookSize: K, maskId: this.spec.special_tokens.mask, steps: request.steps,
+        kept: request.kept ?? null, editable: request.editable ?? null },
+      opts,
+      rng,
+      async (ids) => {
+        const batch = new Int32Array(B * ids.length);
+        for (let b = 0; b < B; b++) batch.set(ids, b * ids.length);
+        const out = await this.session.run({ tokens: int64Tensor(batch, [B, N, C]), ...textInputs });
+        const logits = finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
+        if (logits.length !== B * N * C * K) throw new Error(`Masked logits hold ${logits.length} values, expected ${B}x${N}x${C}x${K}`);
+        trace.onLogits?.(call, logits);
+        call += 1;
+        trace.onProgress?.(call, request.steps);
+        return splitRows(logits, guided);
+      },
+    );
+  }
+}
+
+export type Generator = AutoregressiveGenerator | MaskedGenerator;

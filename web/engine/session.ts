@@ -1,0 +1,110 @@
+// ONNX Runtime (WASM) sessions: runtime settings, creation from bytes, and I/O name checks against the
+// manifest and the contract. The same code runs in the browser worker and in Node (Vitest).
+import * as ort from 'onnxruntime-web/wasm';
+import type { OnnxFile } from '../contracts/manifest';
+
+export { ort };
+
+export interface RuntimeOptions {
+  /** Absolute URL of the folder holding ort-wasm-simd-threaded.{wasm,mjs} on our origin; unset in Node. */
+  wasmPaths?: string;
+  numThreads?: number;
+}
+
+/** Threads ORT may use: several only when cross-origin isolated (SharedArrayBuffer), capped at 4. */
+export function defaultThreadCount(): number {
+  const isolated = (globalThis as { crossOriginIsolated?: boolean }).crossOriginIsolated === true;
+  const cores = globalThis.navigator?.hardwareConcurrency ?? 1;
+  return isolated ? Math.max(1, Math.min(4, cores)) : 1;
+}
+
+let configured = false;
+
+/** Sets ORT's global WASM settings; they take effect before the first session only, so later calls must agree. */
+export function configureRuntime(options: RuntimeOptions = {}): void {
+  const numThreads = options.numThreads ?? defaultThreadCount();
+  if (configured) {
+    if (ort.env.wasm.numThreads !== numThreads || (options.wasmPaths ?? undefined) !== (ort.env.wasm.wasmPaths ?? undefined)) {
+      throw new Error('ONNX Runtime is already configured with other settings');
+    }
+    return;
+  }
+  if (options.wasmPaths !== undefined) ort.env.wasm.wasmPaths = options.wasmPaths;
+  ort.env.wasm.numThreads = numThreads;
+  ort.env.wasm.proxy = false;
+  configured = true;
+}
+
+export class ModelLoadError extends Error {
+  constructor(message: string, readonly file: string) {
+    super(message);
+    this.name = 'ModelLoadError';
+  }
+}
+
+export async function sha256Hex(bytes: Uint8Array): Promise<string> {
+  const digest = await crypto.subtle.digest('SHA-256', bytes as Uint8Array<ArrayBuffer>);
+  return Array.from(new Uint8Array(digest), (b) => b.toString(16).padStart(2, '0')).join('');
+}
+
+/**
+ * Creates a session from a model's bytes, checking the bytes against the manifest's sha256 and the
+ * session's input/output names against both the manifest entry and the names the contract requires.
+ */
+export async function createSession(
+  bytes: Uint8Array,
+  spec: OnnxFile,
+  role: string,
+  contract: { inputs: readonly string[]; outputs: readonly string[] },
+): Promise<ort.InferenceSession> {
+  const digest = await sha256Hex(bytes);
+  if (digest !== spec.sha256) {
+    throw new ModelLoadError(`${role} "${spec.file}" has sha256 ${digest}, the manifest says ${spec.sha256}`, spec.file);
+  }
+  configureRuntime();
+  let session: ort.InferenceSession;
+  try {
+    session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
+  } catch (err) {
+    throw new ModelLoadError(`Could not load ${role} "${spec.file}": ${(err as Error).message ?? err}`, spec.file);
+  }
+  const check = (kind: 'input' | 'output', actual: readonly string[], declared: string[], required: readonly string[]) => {
+    const missing = [...new Set([...declared, ...required])].filter((name) => !actual.includes(name));
+    if (missing.length) {
+      throw new ModelLoadError(
+        `${role} "${spec.file}" has no ${kind} named ${missing.map((n) => `"${n}"`).join(', ')} (it has ${actual.join(', ')})`,
+        spec.file,
+      );
+    }
+  };
+  check('input', session.inputNames, spec.inputs.map((t) => t.name), contract.inputs);
+  check('output', session.outputNames, spec.outputs.map((t) => t.name), contract.outputs);
+  return session;
+}
+
+export function int64Tensor(values: ArrayLike<number>, dims: number[]): ort.Tensor {
+  const data = new BigInt64Array(values.length);
+  for (let i = 0; i < values.length; i++) data[i] = BigInt(values[i]);
+  return new ort.Tensor('int64', data, dims);
+}
+
+export function float32Tensor(values: Float32Array, dims: number[]): ort.Tensor {
+  return new ort.Tensor('float32', values, dims);
+}
+
+/** An output's data as float32, refusing non-finite values (a broken model must not pass silently). */
+export function finiteFloats(tensor: ort.Tensor | undefined, what: string): Float32Array {
+  if (!tensor) throw new Error(`${what}: output missing`);
+  if (tensor.type !== 'float32') throw new Error(`${what}: expected float32, got ${tensor.type}`);
+  const data = tensor.data as Float32Array;
+  for (let i = 0; i < data.length; i++) {
+    if (!Number.isFinite(data[i])) throw new Error(`${what}: the model produced a non-finite value (${data[i]}) at index ${i}`);
+  }
+  return data;
+}
+
+export function integers(tensor: ort.Tensor | undefined, what: string): Int32Array {
+  if (!tensor) throw new Error(`${what}: output missing`);
+  const data = tensor.data as BigInt64Array | Int32Array;
+  return data instanceof BigInt64Array ? Int32Array.from(data, (v) => Number(v)) : Int32Array.from(data);
+}

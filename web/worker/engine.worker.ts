@@ -1,0 +1,50 @@
+/// <reference lib="webworker" />
+// The engine in a module worker, so model loading and inference never block the page.
+import { ManifestError } from '../contracts/manifest';
+import { Engine, GenerateRequestError } from '../engine/engine';
+import { LoadError } from '../engine/loader';
+import { ModelLoadError, defaultThreadCount } from '../engine/session';
+import { TextInputError } from '../engine/text';
+import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
+
+declare const self: DedicatedWorkerGlobalScope;
+
+const threads = defaultThreadCount();
+const runtime = { wasmPaths: new URL(`${import.meta.env.BASE_URL}ort/`, self.location.origin).href, numThreads: threads };
+let engine: Engine | null = null;
+
+function post(message: WorkerResponse, transfer: Transferable[] = []): void {
+  self.postMessage(message, transfer);
+}
+
+function kindOf(err: unknown): ErrorKind {
+  if (err instanceof ManifestError) return 'manifest';
+  if (err instanceof LoadError) return 'file';
+  if (err instanceof ModelLoadError) return 'model';
+  if (err instanceof TextInputError) return 'text';
+  if (err instanceof GenerateRequestError) return 'request';
+  return 'runtime';
+}
+
+async function handle(msg: WorkerRequest): Promise<void> {
+  const progress = (p: Extract<WorkerResponse, { type: 'progress' }>['progress']) => post({ type: 'progress', id: msg.id, progress: p });
+  if (msg.type === 'load') {
+    const loaded = await Engine.load(msg.manifestUrl, { runtime, onProgress: progress });
+    engine = loaded;
+    post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
+    return;
+  }
+  if (!engine) throw new GenerateRequestError('No model bundle is loaded');
+  const result = await engine.generate(msg.request, progress);
+  post({ type: 'generated', id: msg.id, result }, [result.frames.buffer as ArrayBuffer, result.tokens.buffer as ArrayBuffer]);
+}
+
+// Requests run one at a time: ORT sessions are not re-entrant.
+let queue: Promise<void> = Promise.resolve();
+self.onmessage = (event: MessageEvent<WorkerRequest>) => {
+  const msg = event.data;
+  queue = queue.then(() => handle(msg).catch((err: unknown) => {
+    const message = err instanceof Error ? err.message : String(err);
+    post({ type: 'error', id: msg.id, error: { kind: kindOf(err), message } });
+  }));
+};
