@@ -1,0 +1,99 @@
+// The prompt, generator, duration, seed and sampling settings, and the Generate button.
+import type { FormEvent } from 'react';
+import type { GeneratorSpec } from '../contracts/manifest';
+import { defaultsFor, randomSeed, supportsAuto, type FormValues } from './settings';
+
+export interface PromptFormProps {
+  values: FormValues;
+  onChange: (values: FormValues) => void;
+  generators: GeneratorSpec[];
+  maxSeconds: number;
+  canGenerate: boolean;
+  busy: boolean;
+  onGenerate: () => void;
+}
+
+function NumberField({ label, value, onChange, min, max, step, disabled }: {
+  label: string; value: number; onChange: (v: number) => void; min?: number; max?: number; step?: number; disabled?: boolean;
+}) {
+  return (
+    <label className="field">
+      <span>{label}</span>
+      <input type="number" value={Number.isFinite(value) ? value : ''} min={min} max={max} step={step} disabled={disabled}
+        onChange={(e) => onChange(e.target.valueAsNumber)} />
+    </label>
+  );
+}
+
+export function PromptForm({ values, onChange, generators, maxSeconds, canGenerate, busy, onGenerate }: PromptFormProps) {
+  const spec = generators.find((g) => g.id === values.generator);
+  const set = <K extends keyof FormValues>(key: K, value: FormValues[K]) => onChange({ ...values, [key]: value });
+  const submit = (e: FormEvent) => {
+    e.preventDefault();
+    if (canGenerate && !busy) onGenerate();
+  };
+  const auto = values.duration === 'auto' && spec !== undefined && supportsAuto(spec);
+  return (
+    <form className="prompt-form" onSubmit={submit}>
+      <label className="field wide">
+        <span>Describe a motion</span>
+        <textarea
+          value={values.text}
+          rows={3}
+          placeholder="a person walks forward, turns around and waves"
+          onChange={(e) => set('text', e.target.value)}
+          onKeyDown={(e) => {
+            if (e.key === 'Enter' && (e.ctrlKey || e.metaKey)) submit(e);
+          }}
+        />
+      </label>
+      <div className="row">
+        <label className="field">
+          <span>Generator</span>
+          <select value={values.generator} disabled={generators.length === 0}
+            onChange={(e) => {
+              const next = generators.find((g) => g.id === e.target.value);
+              onChange({ ...values, generator: e.target.value, ...(next ? defaultsFor(next) : {}) });
+            }}>
+            {generators.map((g) => (
+              <option key={g.id} value={g.id}>{g.title} ({g.kind})</option>
+            ))}
+          </select>
+        </label>
+        <fieldset className="field duration">
+          <legend>Duration</legend>
+          <label>
+            <input type="radio" name="duration" checked={auto} disabled={!spec || !supportsAuto(spec)}
+              onChange={() => set('duration', 'auto')} /> auto
+          </label>
+          <label>
+            <input type="radio" name="duration" checked={!auto} onChange={() => set('duration', 'seconds')} />
+            <input type="number" aria-label="Seconds" value={Number.isFinite(values.seconds) ? values.seconds : ''} min={0.2}
+              max={maxSeconds} step={0.2} disabled={auto}
+              onChange={(e) => set('seconds', e.target.valueAsNumber)} /> s
+          </label>
+        </fieldset>
+        <label className="field seed">
+          <span>Seed</span>
+          <span className="inline">
+            <input type="number" value={Number.isFinite(values.seed) ? values.seed : ''} step={1}
+              onChange={(e) => set('seed', e.target.valueAsNumber)} />
+            <button type="button" title="Random seed" onClick={() => set('seed', randomSeed())}>🎲</button>
+          </span>
+        </label>
+      </div>
+      <details className="advanced">
+        <summary>Sampling</summary>
+        <div className="row">
+          <NumberField label="Temperature" value={values.temperature} min={0} step={0.1} onChange={(v) => set('temperature', v)} />
+          <NumberField label="Top-k (0 = all)" value={values.topK} min={0} step={1} onChange={(v) => set('topK', v)} />
+          <NumberField label="Top-p" value={values.topP} min={0.01} max={1} step={0.05} onChange={(v) => set('topP', v)} />
+          <NumberField label="Guidance" value={values.guidance} min={0} step={0.5} onChange={(v) => set('guidance', v)} />
+          <NumberField label="Steps" value={values.steps} min={1} step={1} disabled={spec?.kind !== 'masked'}
+            onChange={(v) => set('steps', v)} />
+        </div>
+      </details>
+      <button type="submit" className="primary" disabled={!canGenerate || busy}>{busy ? 'Generating…' : 'Generate'}</button>
+    </form>
+  );
+}

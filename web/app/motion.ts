@@ -1,0 +1,36 @@
+// A motion as the player sees it: flat [frameCount, 18, 2] joint positions plus how to read them.
+import { JOINT_COUNT } from '../contracts/skeleton';
+
+export interface Motion {
+  /** Flat [frameCount, 18, 2]; NaN marks a joint that is not there. */
+  frames: Float32Array;
+  frameCount: number;
+  fps: number;
+  /** 'down' = image coordinates (y grows downwards), 'up' = y grows upwards. */
+  yAxis: 'down' | 'up';
+}
+
+export const VALUES_PER_FRAME = JOINT_COUNT * 2;
+
+export function makeMotion(frames: Float32Array, fps: number, yAxis: 'down' | 'up' = 'down'): Motion {
+  const frameCount = frames.length / VALUES_PER_FRAME;
+  if (!Number.isInteger(frameCount)) throw new Error(`Motion data holds ${frames.length} values, not a whole number of frames`);
+  return { frames, frameCount, fps, yAxis };
+}
+
+/** Nested [[[x, y] * 18] * T] (dataset clips), null or non-numbers meaning a missing joint. */
+export function motionFromNested(nested: (readonly ((number | null)[] | null)[])[], fps: number): Motion {
+  const frames = new Float32Array(nested.length * VALUES_PER_FRAME).fill(NaN);
+  nested.forEach((joints, t) => {
+    if (joints.length !== JOINT_COUNT) throw new Error(`Frame ${t} has ${joints.length} joints, expected ${JOINT_COUNT}`);
+    joints.forEach((xy, j) => {
+      if (!xy) return;
+      const [x, y] = xy;
+      if (typeof x === 'number' && typeof y === 'number') {
+        frames[t * VALUES_PER_FRAME + j * 2] = x;
+        frames[t * VALUES_PER_FRAME + j * 2 + 1] = y;
+      }
+    });
+  });
+  return makeMotion(frames, fps, 'down');
+}

@@ -1,0 +1,38 @@
+// The engine worker's lifetime and the bundle chosen by the page URL.
+import { useEffect, useRef, useState } from 'react';
+import type { Manifest } from '../contracts/manifest';
+import { EngineClient } from '../worker/client';
+import { resolveBundle } from './bundles';
+import { describeError } from './errors';
+
+export type BundleState =
+  | { state: 'loading'; message: string }
+  | { state: 'ready'; manifest: Manifest; threads: number }
+  | { state: 'failed'; message: string };
+
+export function useEngine(search: string): { client: EngineClient | null; bundle: BundleState } {
+  const [client, setClient] = useState<EngineClient | null>(null);
+  const [bundle, setBundle] = useState<BundleState>({ state: 'loading', message: 'Finding the model bundle…' });
+  const started = useRef(false);
+
+  useEffect(() => {
+    if (started.current) return; // React's dev double-invoke must not start two workers
+    started.current = true;
+    const engine = new EngineClient();
+    setClient(engine);
+    (async () => {
+      try {
+        const entry = await resolveBundle(search);
+        setBundle({ state: 'loading', message: `Loading ${entry.title}…` });
+        const { manifest, threads } = await engine.load(entry.manifestUrl, (p) => {
+          if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
+        });
+        setBundle({ state: 'ready', manifest, threads });
+      } catch (err) {
+        setBundle({ state: 'failed', message: describeError(err, 'load') });
+      }
+    })();
+  }, [search]);
+
+  return { client, bundle };
+}
