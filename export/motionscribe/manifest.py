@@ -187,8 +187,22 @@ def build_manifest(*, id: str, title: str, motion: dict, text_encoder: dict, tok
     return manifest
 
 
+def dumps(obj, indent: int = 2, _level: int = 0) -> str:
+    """JSON with an indent per object level, but lists of numbers (and lists of those) kept on one line."""
+    def flat(value):
+        return isinstance(value, list) and all(not isinstance(v, (dict, list)) or flat(v) for v in value)
+
+    pad, inner = " " * (indent * _level), " " * (indent * (_level + 1))
+    if isinstance(obj, dict) and obj:
+        items = [f"{inner}{json.dumps(k)}: {dumps(v, indent, _level + 1)}" for k, v in obj.items()]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(obj, list) and obj and not flat(obj):
+        return "[\n" + ",\n".join(inner + dumps(v, indent, _level + 1) for v in obj) + "\n" + pad + "]"
+    return json.dumps(obj, separators=(", ", ": "))
+
+
 def write_manifest(bundle_dir: str | Path, manifest: dict) -> Path:
     validate_manifest(manifest)
     path = Path(bundle_dir) / MANIFEST_NAME
-    path.write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    path.write_text(dumps(manifest) + "\n", encoding="utf-8")
     return path

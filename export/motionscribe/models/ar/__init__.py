@@ -1,0 +1,3 @@
+from .transformer import ARConfig, ARStep, ARTransformer, make_ar_batch
+
+__all__ = ["ARConfig", "ARStep", "ARTransformer", "make_ar_batch"]

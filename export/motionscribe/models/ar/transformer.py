@@ -1,0 +1,174 @@
+"""Autoregressive motion-token decoder (GPT-style, pre-LN) with cross-attention to the text.
+
+Sequence: [begin, c_0, ..., c_{n-1}] in, [c_0, ..., c_{n-1}, end] out; vocabulary K + 3 (end = K,
+begin = K + 1, pad = K + 2). `ARStep` is the export wrapper: one token per call with a fixed-size
+key/value cache, exactly the contract's autoregressive step graph.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from ..attention import MLP, MultiHeadAttention, TextMemory, attend
+
+
+@dataclass
+class ARConfig:
+    codebook_size: int = 512
+    max_tokens: int = 49
+    d_model: int = 384
+    layers: int = 8
+    heads: int = 6
+    mlp_ratio: int = 4
+    text_dim: int = 384
+    dropout: float = 0.1
+    name: str = ""
+
+    @property
+    def vocab_size(self) -> int:
+        return self.codebook_size + 3
+
+    @property
+    def special_tokens(self) -> dict:
+        k = self.codebook_size
+        return {"end": k, "begin": k + 1, "pad": k + 2}
+
+    @classmethod
+    def from_dict(cls, raw: dict) -> "ARConfig":
+        return cls(**{k: v for k, v in raw.items() if not k.startswith("_")})
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ARConfig":
+        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class Block(nn.Module):
+    def __init__(self, cfg: ARConfig):
+        super().__init__()
+        self.ln_self = nn.LayerNorm(cfg.d_model)
+        self.self_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
+        self.ln_cross = nn.LayerNorm(cfg.d_model)
+        self.cross_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
+        self.ln_mlp = nn.LayerNorm(cfg.d_model)
+        self.mlp = MLP(cfg.d_model, cfg.mlp_ratio, cfg.dropout)
+
+    def forward(self, x, causal, memory, memory_allowed):
+        h = self.ln_self(x)
+        x = x + self.self_attn(h, h, causal)
+        x = x + self.cross_attn(self.ln_cross(x), memory, memory_allowed)
+        return x + self.mlp(self.ln_mlp(x))
+
+
+class ARTransformer(nn.Module):
+    def __init__(self, cfg: ARConfig):
+        super().__init__()
+        self.config = cfg
+        self.tok_emb = nn.Embedding(cfg.vocab_size, cfg.d_model)
+        self.pos_emb = nn.Embedding(cfg.max_tokens + 1, cfg.d_model)
+        self.text = TextMemory(cfg.text_dim, cfg.d_model)
+        self.drop = nn.Dropout(cfg.dropout)
+        self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.layers))
+        self.ln_out = nn.LayerNorm(cfg.d_model)
+        self.head = nn.Linear(cfg.d_model, cfg.vocab_size)
+        self.apply(self._init)
+
+    @staticmethod
+    def _init(module):
+        if isinstance(module, (nn.Linear, nn.Embedding)):
+            nn.init.normal_(module.weight, 0.0, 0.02)
+        if isinstance(module, nn.Linear) and module.bias is not None:
+            nn.init.zeros_(module.bias)
+
+    def forward(self, tokens, text_states, text_mask, targets=None) -> dict:
+        """tokens [B, S] (S <= max_tokens + 1) -> logits [B, S, V]; with targets [B, S] also loss/accuracy
+        (pad targets ignored)."""
+        s = tokens.shape[1]
+        if s > self.config.max_tokens + 1:
+            raise ValueError(f"sequence of {s} > max_tokens + 1")
+        positions = torch.arange(s, device=tokens.device)
+        x = self.drop(self.tok_emb(tokens) + self.pos_emb(positions))
+        memory, memory_allowed = self.text(text_states, text_mask)
+        causal = (positions[None, :] <= positions[:, None])[None, None]
+        for block in self.blocks:
+            x = block(x, causal, memory, memory_allowed)
+        logits = self.head(self.ln_out(x))
+        out = {"logits": logits}
+        if targets is not None:
+            pad = self.config.special_tokens["pad"]
+            out["loss"] = F.cross_entropy(logits.flatten(0, 1), targets.flatten(), ignore_index=pad)
+            valid = targets != pad
+            out["accuracy"] = ((logits.argmax(-1) == targets) & valid).sum() / valid.sum().clamp_min(1)
+        return out
+
+    def parameter_count(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+
+def make_ar_batch(codes: list[torch.Tensor], cfg: ARConfig, device=None):
+    """Training pairs from code sequences: inputs [begin, c...] and targets [c..., end], pad-filled to the
+    longest + 1 (each sequence at most max_tokens codes)."""
+    sp = cfg.special_tokens
+    length = max(len(c) for c in codes) + 1
+    inputs = torch.full((len(codes), length), sp["pad"], dtype=torch.long, device=device)
+    targets = torch.full_like(inputs, sp["pad"])
+    for i, c in enumerate(codes):
+        c = torch.as_tensor(c, dtype=torch.long, device=device)[: cfg.max_tokens]
+        inputs[i, 0] = sp["begin"]
+        inputs[i, 1: len(c) + 1] = c
+        targets[i, : len(c)] = c
+        targets[i, len(c)] = sp["end"]
+    return inputs, targets
+
+
+class ARStep(nn.Module):
+    """One decoding step with a fixed-size KV cache [layers, B, heads, max_tokens + 1, head_dim].
+
+    The new key/value is blended into cache position `step` with a one-hot mask (exact: x*1 + c*0), and
+    self-attention sees cache positions <= step only, so stale or zero slots never matter.
+    """
+
+    def __init__(self, model: ARTransformer):
+        super().__init__()
+        self.model = model
+        cfg = model.config
+        self.cache_shape = (cfg.layers, cfg.heads, cfg.max_tokens + 1, cfg.d_model // cfg.heads)
+
+    @property
+    def cache_info(self) -> dict:
+        layers, heads, length, head_dim = self.cache_shape
+        return {"layers": layers, "heads": heads, "length": length, "head_dim": head_dim}
+
+    def empty_cache(self, batch: int, device=None):
+        layers, heads, length, head_dim = self.cache_shape
+        zeros = torch.zeros(layers, batch, heads, length, head_dim, device=device)
+        return zeros, zeros.clone()
+
+    def forward(self, token, step, text_states, text_mask, cache_k, cache_v):
+        m = self.model
+        length = self.cache_shape[2]
+        slots = torch.arange(length, device=token.device)
+        write = (slots == step).to(cache_k.dtype)[None, None, :, None]       # [1, 1, Lc, 1]
+        visible = (slots <= step)[None, None, None, :]                        # [1, 1, 1, Lc]
+        x = m.tok_emb(token) + m.pos_emb(step)[None]                          # [B, 1, d]
+        memory, memory_allowed = m.text(text_states, text_mask)
+        keys, values = [], []
+        for i, block in enumerate(m.blocks):
+            attn = block.self_attn
+            h = block.ln_self(x)
+            k = cache_k[i] * (1.0 - write) + attn.split(attn.k(h)) * write    # [B, H, Lc, hd]
+            v = cache_v[i] * (1.0 - write) + attn.split(attn.v(h)) * write
+            keys.append(k)
+            values.append(v)
+            x = x + attn.out(attn.merge(attend(attn.split(attn.q(h)), k, v, visible)))
+            x = x + block.cross_attn(block.ln_cross(x), memory, memory_allowed)
+            x = x + block.mlp(block.ln_mlp(x))
+        logits = m.head(m.ln_out(x))[:, 0]
+        return logits, torch.stack(keys), torch.stack(values)

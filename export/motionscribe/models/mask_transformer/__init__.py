@@ -1,0 +1,3 @@
+from .transformer import MaskedConfig, MaskedTransformer, random_masking
+
+__all__ = ["MaskedConfig", "MaskedTransformer", "random_masking"]
