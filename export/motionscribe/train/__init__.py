@@ -1,0 +1,1 @@
+"""Training loops and the runtime they share (device, DDP, checkpoints, progress)."""
