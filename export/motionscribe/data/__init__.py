@@ -1,0 +1,1 @@
+"""Motion data pipeline: BVH / HumanML3D import, 2D projection, captions, mirroring, splits, storage."""
