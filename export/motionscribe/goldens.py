@@ -166,6 +166,120 @@ def build_sampling_goldens() -> dict:
             "masked_schedules": schedules, "autoregressive": autoregressive, "masked": masked}
 
 
+# --- fixture_bundle.json --------------------------------------------------------------------------------
+
+GOLDEN_CAPTION = "a person walks forward, then waves with the right hand"
+GENERATIONS = [
+    # (generator id, seed, settings overrides, n_tokens or None)
+    ("ar_conv2d", 1234, {}, None),
+    ("ar_conv2d", 99, {"temperature": 0.8, "top_k": 10, "top_p": 1.0, "guidance_scale": 1.0}, 12),
+    ("ar_conv2d", 7, {"temperature": 0.0}, 6),
+    ("masked_joint2d", 4321, {}, 12),
+    ("masked_joint2d", 8, {"temperature": 0.7, "top_k": 8, "top_p": 0.9, "guidance_scale": 3.0, "steps": 6}, 9),
+]
+
+
+def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str, seed: int, overrides: dict,
+                n_tokens: int | None, kept=None, editable=None) -> dict:
+    gen = next(g for g in manifest["generators"] if g["id"] == gen_id)
+    tok = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])
+    settings = SamplerSettings.from_defaults(gen["defaults"], **overrides)
+    guided = settings.guidance_scale != 1
+    states, mask = text
+    if gen["kind"] == "autoregressive":
+        step_fn = sampling.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], states, mask, gen["cache"], guided)
+        tokens = sampling.generate_autoregressive(step_fn, codebook_size=tok["codebook_size"],
+                                                  max_tokens=gen["max_tokens"], seed=seed, settings=settings,
+                                                  n_tokens=n_tokens)
+    else:
+        model_fn = sampling.OrtMaskedModel(sessions[gen["onnx"]["file"]], states, mask, guided)
+        tokens = sampling.generate_masked(model_fn, n_tokens=n_tokens, columns=tok["columns"],
+                                          codebook_size=tok["codebook_size"], seed=seed, settings=settings,
+                                          kept=kept, editable=editable).tolist()
+    out = {"generator": gen_id, "seed": seed, "settings": _settings_json(settings, gen["kind"] == "masked"),
+           "n_tokens": n_tokens, "tokens": tokens}
+    if kept is not None:
+        out["kept"] = np.asarray(kept).tolist()
+        out["editable"] = np.asarray(editable).tolist()
+    return out
+
+
+def build_bundle_goldens(bundle_dir: str | Path) -> dict:
+    """Python ORT outputs of the bundle's graphs for fixed inputs, plus full seeded generations."""
+    from tokenizers import Tokenizer
+
+    from .fixtures import synthetic_motion
+    from .manifest import sha256_file, validate_bundle
+    from .onnx_export import session
+
+    bundle = Path(bundle_dir)
+    manifest = validate_bundle(bundle)
+    files = [manifest["text_encoder"]["onnx"]["file"]]
+    files += [t[k]["file"] for t in manifest["tokenizers"] for k in ("encoder", "decoder")]
+    files += [g[k]["file"] for g in manifest["generators"] for k in ("onnx", "length_estimator") if k in g]
+    sessions = {f: session(bundle / f) for f in files}
+
+    te = manifest["text_encoder"]
+    tokenizer = Tokenizer.from_file(str(bundle / te["tokenizer_dir"] / "tokenizer.json"))
+    tokenizer.no_padding()  # tokenizer.json pads to 128; the app feeds unpadded single captions
+    tokenizer.enable_truncation(te["max_tokens"])
+    encoding = tokenizer.encode(GOLDEN_CAPTION)
+    input_ids = np.asarray([encoding.ids], np.int64)
+    attention_mask = np.asarray([encoding.attention_mask], np.int64)
+    token_states, sentence = sessions[te["onnx"]["file"]].run(
+        None, {"input_ids": input_ids, "attention_mask": attention_mask})
+    text = {"caption": GOLDEN_CAPTION, "input_ids": tensor_json(input_ids),
+            "attention_mask": tensor_json(attention_mask), "token_states": tensor_json(token_states),
+            "sentence_embedding": tensor_json(sentence)}
+
+    motion = synthetic_motion(16, seed=5)
+    tokenizer_goldens = []
+    for tok in manifest["tokenizers"]:
+        (encoded,) = sessions[tok["encoder"]["file"]].run(None, {"motion": motion})
+        k, c = tok["codebook_size"], tok["columns"]
+        fixed = (np.arange(6 * c, dtype=np.int64) * 7 % k).reshape((1, 6) if c == 1 else (1, 6, c))
+        (decoded,) = sessions[tok["decoder"]["file"]].run(None, {"tokens": fixed})
+        tokenizer_goldens.append({"id": tok["id"], "encoder_input": tensor_json(motion),
+                                  "encoder_tokens": tensor_json(encoded), "decoder_input": tensor_json(fixed),
+                                  "decoder_motion": tensor_json(decoded)})
+
+    generator_goldens = []
+    for gen in manifest["generators"]:
+        entry = {"id": gen["id"]}
+        sess = sessions[gen["onnx"]["file"]]
+        k = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])["codebook_size"]
+        if gen["kind"] == "autoregressive":
+            fed = [gen["special_tokens"]["begin"], 3, k - 1, 0]
+            step_fn = sampling.OrtAutoregressiveStep(sess, token_states, attention_mask, gen["cache"], guided=True)
+            entry["ar_steps"] = {"batch_rows": ["cond", "uncond (all-zero text_mask)"], "tokens": fed,
+                                 "logits": [tensor_json(step_fn(t, s)) for s, t in enumerate(fed)]}
+        else:
+            columns = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])["columns"]
+            ids = (np.arange(5 * columns, dtype=np.int64) * 5 % (k + 1)).reshape(1, 5, columns)
+            ids[0, 1] = gen["special_tokens"]["mask"]
+            (logits,) = sess.run(None, {"tokens": ids, "text_states": token_states, "text_mask": attention_mask})
+            entry["masked_pass"] = {"tokens": tensor_json(ids), "logits": tensor_json(logits)}
+            (length_logits,) = sessions[gen["length_estimator"]["file"]].run(None, {"sentence_embedding": sentence})
+            entry["length"] = {"length_logits": tensor_json(length_logits),
+                               "argmax_tokens": int(np.argmax(length_logits[0])) + 1}
+        generator_goldens.append(entry)
+
+    generations = [_generation(manifest, bundle, sessions, (token_states, attention_mask), *spec)
+                   for spec in GENERATIONS]
+    # inpainting: keep the first masked generation, re-generate time steps 3..6 and one extra cell
+    base = next(g for g in generations if g["generator"] == "masked_joint2d")
+    kept = np.asarray(base["tokens"])
+    editable = np.zeros(kept.shape, bool)
+    editable[3:7] = True
+    editable[0, 0] = True
+    generations.append(_generation(manifest, bundle, sessions, (token_states, attention_mask), "masked_joint2d",
+                                   55, {}, kept.shape[0], kept=kept, editable=editable))
+    return {"format": FORMAT_VERSION, "bundle": "public/models/fixtures",
+            "manifest_sha256": sha256_file(bundle / "manifest.json"),
+            "text": text, "tokenizers": tokenizer_goldens, "generators": generator_goldens,
+            "generations": generations}
+
+
 def write_json(path: Path, obj: dict) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(obj, separators=(",", ":")) + "\n", encoding="utf-8")
@@ -179,8 +293,6 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     print(write_json(args.out / "sampling.json", build_sampling_goldens()))
     if args.bundle is not None:
-        from .bundle_goldens import build_bundle_goldens
-
         print(write_json(args.out / "fixture_bundle.json", build_bundle_goldens(args.bundle)))
 
 
