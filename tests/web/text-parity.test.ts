@@ -11,7 +11,7 @@ const root = fileURLToPath(new URL('../../', import.meta.url));
 const modelDir = `${root}public/models/minilm/`;
 const goldenDir = `${root}tests/fixtures/text/`;
 const MIN_COSINE = 0.995;
-const BATCH = 16;
+const BATCH = 64;
 
 interface Golden {
   count: number;
@@ -77,9 +77,12 @@ describe('text encoder parity (transformers.js + onnxruntime-web vs Python fp32)
     expect(session.inputNames).toEqual(['input_ids', 'attention_mask']);
     expect(session.outputNames).toEqual(['token_states', 'sentence_embedding']);
     const H = meta.hidden_size;
-    const cosines: number[] = [];
+    // Captions sorted by token count and run in padded batches: little padding, few session calls.
+    const order = meta.captions.map((_, i) => i).sort((a, b) => meta.captions[a].ids.length - meta.captions[b].ids.length);
+    const cosines = new Array<number>(meta.count).fill(NaN);
     for (let start = 0; start < meta.count; start += BATCH) {
-      const texts = meta.captions.slice(start, start + BATCH).map((c) => c.text);
+      const rows = order.slice(start, start + BATCH);
+      const texts = rows.map((i) => meta.captions[i].text);
       // A padded batch: the attention mask keeps each row equal to encoding the caption alone.
       const enc = tokenizer(texts, { padding: true, truncation: true });
       const [B, L] = enc.input_ids.dims as number[];
@@ -90,16 +93,15 @@ describe('text encoder parity (transformers.js + onnxruntime-web vs Python fp32)
       const out = await session.run(feeds);
       expect(out.token_states.dims).toEqual([B, L, H]);
       const sentence = out.sentence_embedding.data as Float32Array;
-      for (let b = 0; b < B; b++) {
-        const row = start + b;
-        cosines.push(cosine(sentence.subarray(b * H, (b + 1) * H), embeddings.subarray(row * H, (row + 1) * H)));
-      }
+      rows.forEach((row, b) => {
+        cosines[row] = cosine(sentence.subarray(b * H, (b + 1) * H), embeddings.subarray(row * H, (row + 1) * H));
+      });
     }
     const min = Math.min(...cosines);
     const mean = cosines.reduce((s, c) => s + c, 0) / cosines.length;
     const worst = meta.captions[cosines.indexOf(min)].text;
     console.log(`text parity: ${cosines.length} captions, min cosine ${min.toFixed(5)} ("${worst}"), mean ${mean.toFixed(5)}`);
-    expect(cosines.length).toBe(meta.count);
-    expect(cosines.filter((c) => !(c >= MIN_COSINE))).toEqual([]);
+    const failing = meta.captions.filter((_, i) => !(cosines[i] >= MIN_COSINE)).map((c) => c.text);
+    expect(failing).toEqual([]);
   }, 300_000);
 });

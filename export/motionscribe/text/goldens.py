@@ -79,7 +79,7 @@ def _captions_from_file(path: Path) -> list[str]:
 def _captions_from_split(split: str, data_dir: Path | None) -> list[str]:
     from motionscribe.eval.data import load_split  # the dataset is optional until it has been built
 
-    return [clip.caption for clip in load_split(split, data_dir)]
+    return [caption for clip in load_split(split, data_dir) for caption in clip.captions]
 
 
 def main() -> None:
