@@ -21,12 +21,12 @@ from .captions import clip_captions
 from .card import write_card
 from .checks import mirrors
 from .coco import coco18
-from .mirror import mirror_label, mirror_motion, mirror_text
+from .mirror import mirror_motion
 from .pipeline import convert_bvh_text
 from .rigmap import builtin_rig_maps, load_rig_map
 from .source import dataset_of, iter_source, parse_name
 from .splits import assign_splits, pair_splits
-from .store import write_dataset
+from .store import paired_entries, write_dataset
 
 EXPORT_DIR = Path(__file__).resolve().parents[2]
 REPO_DIR = EXPORT_DIR.parent
@@ -139,16 +139,14 @@ def build(source: str, out: str, cfg: dict, workers: int = 2, limit: int | None 
         for yaw, motion in r["motion"].items():
             block = r["id"] if yaw == 0 else f"{r['id']}@yaw{yaw:g}"
             motions[block], visibles[block] = motion, r["visible"][yaw]
-            base = {"source_id": r["id"], "block": block, "yaw": yaw, "dataset": lab["dataset"],
-                    "style": lab["style"], "rig": r["rig"], "camera": r["camera"], "src_frames": r["src_frames"],
-                    "src_fps": r["src_fps"]}
-            entries.append({"id": block, "mirror": False, "content": lab["content"], "captions": caps, **base})
             if cfg.get("mirror", True):
                 problems = mirrors(motion, mirror_motion(motion))
                 if problems:
                     raise RuntimeError(f"{block}: mirror check failed: {problems}")
-                entries.append({"id": block + "_M", "mirror": True, "content": mirror_label(lab["content"]),
-                                "captions": [mirror_text(c) for c in caps], **base})
+            entries += paired_entries(
+                block, block, lab["content"], caps, cfg.get("mirror", True), source_id=r["id"], yaw=yaw,
+                dataset=lab["dataset"], style=lab["style"], rig=r["rig"], camera=r["camera"],
+                src_frames=r["src_frames"], src_fps=r["src_fps"])
     pair_splits(entries, split_of)
     meta = {
         "name": cfg["name"],

@@ -35,6 +35,30 @@ def bone_lengths_constant(world_pos: np.ndarray, parents: np.ndarray, rel_tol: f
     return problems
 
 
+def feet_point_forward(joints: np.ndarray, toes: np.ndarray | None, min_cos: float = 0.3) -> list[str]:
+    """3D, Y up: the toes lie ahead of the ankles along the torso's forward (from the labelled right and left
+    joints). Swapped left/right names or a mirrored (left-handed) rig put the front behind the subject,
+    which no 2D check can see because the camera follows the labelled sides."""
+    if toes is None:
+        return []
+    from .body import body_frame
+
+    fwd = body_frame(joints)[..., 0]
+    cos = []
+    for k, ankle in enumerate(("right_ankle", "left_ankle")):
+        d = toes[:, k] - joints[:, _j(ankle)]
+        d[:, 1] = 0.0
+        n = np.linalg.norm(d, axis=-1)
+        # stance frames only (ankle in its lowest 30%): in a run's back kick the toes point backward
+        height = joints[:, _j(ankle), 1]
+        ok = (n > 1e-9) & (height <= np.quantile(height, 0.3) + 1e-9)
+        cos.append(np.sum(d[ok] * fwd[ok], -1) / n[ok])
+    mean = float(np.mean(np.concatenate(cos))) if any(len(c) for c in cos) else 1.0
+    if mean < min_cos:
+        return [f"feet point backward (mean cos {mean:.2f} to the torso's front): left/right swapped or mirrored rig"]
+    return []
+
+
 def finite(motion: np.ndarray) -> list[str]:
     bad = ~np.isfinite(motion)
     return [f"{int(bad.any(axis=(1, 2)).sum())} frames with NaN or inf"] if bad.any() else []

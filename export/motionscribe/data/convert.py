@@ -18,6 +18,7 @@ class Coco3D:
     height: float  # body size in source units (see body.body_height)
     fps: float
     rig: str = ""
+    toes: np.ndarray | None = None  # [T, 2, 3] right and left toe, where the rig has them
 
 
 def from_world(
@@ -45,4 +46,6 @@ def from_world(
     placed = face_points(head, frame, height, rig.face_offsets)
     for name in FACE_JOINTS:
         joints[:, names.index(name)] = pos[:, found[name]] if name in found else placed[name]
-    return Coco3D(joints=joints, face_frame=frame, height=height, fps=fps, rig=rig.name)
+    toes = np.stack([pos[:, found["right_toe"]], pos[:, found["left_toe"]]], 1) \
+        if "right_toe" in found and "left_toe" in found else None
+    return Coco3D(joints=joints, face_frame=frame, height=height, fps=fps, rig=rig.name, toes=toes)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .bvh import forward_kinematics, parse_bvh
-from .checks import bone_lengths_constant, clip_2d_checks
+from .checks import bone_lengths_constant, clip_2d_checks, feet_point_forward
 from .convert import Coco3D, from_world
 from .mirror import mirror_motion
 from .project import Motion2D, project
@@ -33,6 +33,7 @@ def convert_bvh_text(text: str, yaws: list[float], fps: float, checks: dict, rig
     problems = bone_lengths_constant(pos, bvh.skeleton.parents, checks.get("bone_rel_tol", 0.02),
                                      bvh.skeleton.names)
     c3 = from_world(pos, rot, found, rig, bvh.fps)
+    problems += feet_point_forward(c3.joints, c3.toes)
     # the side and upright checks run on the subject-front view, whatever camera the output uses
     front = project(c3, fps, 0.0)
     if front.motion.shape[0] < checks.get("min_frames", 8):

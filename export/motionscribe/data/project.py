@@ -36,7 +36,7 @@ def resample(x: np.ndarray, fps_in: float, fps_out: float) -> np.ndarray:
     T = x.shape[0]
     if abs(fps_in - fps_out) < 1e-6 or T < 2:
         return x.copy()
-    n = int(np.floor((T - 1) * fps_out / fps_in + 1e-6)) + 1
+    n = int(np.floor((T - 1) * fps_out / fps_in + 1e-3)) + 1  # "Frame Time: 0.0333333" is 30 fps
     src = np.arange(n) * (fps_in / fps_out)
     i0 = np.minimum(np.floor(src).astype(np.int64), T - 1)
     i1 = np.minimum(i0 + 1, T - 1)

@@ -15,6 +15,7 @@ from .coco import BODY_JOINTS, FACE_JOINTS
 
 RIG_DIR = Path(__file__).resolve().parent / "rigs"
 REQUIRED = BODY_JOINTS + ("head",)
+OPTIONAL = FACE_JOINTS + ("right_toe", "left_toe")  # toes let checks.feet_point_forward run
 
 
 class RigMapError(KeyError):
@@ -43,7 +44,7 @@ def load_rig_map(path_or_name: str | Path) -> RigMap:
     missing = [k for k in REQUIRED if k not in spec.get("joints", {})]
     if missing:
         raise ValueError(f"rig map {p} does not map: {', '.join(missing)}")
-    unknown = [k for k in spec["joints"] if k not in REQUIRED + FACE_JOINTS]
+    unknown = [k for k in spec["joints"] if k not in REQUIRED + OPTIONAL]
     if unknown:
         raise ValueError(f"rig map {p} maps unknown keys: {', '.join(unknown)}")
     up = spec.get("up", "+y")
@@ -58,8 +59,11 @@ def load_rig_map(path_or_name: str | Path) -> RigMap:
     )
 
 
-def builtin_rig_maps() -> list[RigMap]:
-    return [load_rig_map(p) for p in sorted(RIG_DIR.glob("*.json"))]
+def builtin_rig_maps(names_only: bool = True) -> list[RigMap]:
+    """The maps in data/rigs. ``names_only``: leave out index-based maps (SMPL-22), which would match any
+    skeleton with enough joints and so must never be picked by auto-detection."""
+    maps = [load_rig_map(p) for p in sorted(RIG_DIR.glob("*.json"))]
+    return [m for m in maps if not names_only or all(isinstance(v, str) for v in m.joints.values())]
 
 
 def _bare(name: str) -> str:
@@ -79,29 +83,43 @@ def resolve(rig: RigMap, names: list[str]) -> tuple[dict[str, int], list[str]]:
     found: dict[str, int] = {}
     missing: list[str] = []
     for key, target in rig.joints.items():
+        optional = key in OPTIONAL
         if isinstance(target, int):
             if 0 <= target < len(names):
                 found[key] = target
-            else:
+            elif not optional:
                 missing.append(f"{key}=#{target}")
             continue
         idx = exact.get(target, loose.get(_bare(target)))
+        if idx is None and key.endswith("_toe") and key.replace("_toe", "_ankle") in found:
+            idx = exact.get(names[found[key.replace("_toe", "_ankle")]] + "_End")  # the foot's End Site
         if idx is None:
-            missing.append(target)
+            if not optional:
+                missing.append(target)
         else:
             found[key] = idx
     return found, missing
 
 
 def choose_rig_map(names: list[str], maps: list[RigMap] | None = None) -> tuple[RigMap, dict[str, int]]:
-    """The first map that covers every required joint; RigMapError listing what each map missed."""
+    """The map that covers every required joint (with the most exact name matches, so 'mixamorig:LeftArm'
+    picks the Mixamo map over CMU's 'LeftArm'); RigMapError listing what each map missed."""
     maps = builtin_rig_maps() if maps is None else maps
-    report = []
-    for rig in maps:
+    report, covering = [], []
+    exact = set(names)
+    for k, rig in enumerate(maps):
         found, missing = resolve(rig, names)
         if not missing:
-            return rig, found
-        report.append((len(missing), rig.name, missing))
+            n_exact = sum(1 for v in rig.joints.values() if isinstance(v, str) and v in exact)
+            # namespaced names ('mixamorig1:Hips') prefer maps written with a namespace
+            n_ns = sum(1 for key, v in rig.joints.items()
+                       if key in found and isinstance(v, str) and (":" in v) == (":" in names[found[key]]))
+            covering.append((-n_exact, -n_ns, k, rig, found))
+        else:
+            report.append((len(missing), rig.name, missing))
+    if covering:
+        *_, rig, found = min(covering, key=lambda c: c[:3])
+        return rig, found
     report.sort()
     lines = [f"  {name}: missing {', '.join(miss)}" for _, name, miss in report]
     raise RigMapError(

@@ -44,6 +44,19 @@ def write_dataset(out: str | Path, entries: list[dict], motions: dict[str, np.nd
     return index
 
 
+def paired_entries(item_id: str, block: str, content: str, captions: list[str], mirror: bool = True,
+                   **fields) -> list[dict]:
+    """Index entries for one clip and (``mirror``) its left-right mirror, which shares the clip's frames."""
+    from .mirror import mirror_label, mirror_text
+
+    base = {"source_id": fields.pop("source_id", item_id), "block": block, **fields}
+    out = [{"id": item_id, "mirror": False, "content": content, "captions": list(captions), **base}]
+    if mirror:
+        out.append({"id": item_id + "_M", "mirror": True, "content": mirror_label(content),
+                    "captions": [mirror_text(c) for c in captions], **base})
+    return out
+
+
 def read_index(path: str | Path) -> dict:
     index = json.loads((Path(path) / "clips.json").read_text())
     if index.get("format") != FORMAT:
