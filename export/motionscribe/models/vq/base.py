@@ -40,7 +40,7 @@ class VQConfig:
 
     @classmethod
     def from_dict(cls, raw: dict) -> "VQConfig":
-        raw = {k: v for k, v in raw.items() if not k.startswith("_")}
+        raw = {k: v for k, v in raw.items() if not k.startswith("_") and k != "train"}  # "train": the schedule, read by train/vq.py
         return cls(**raw)
 
     @classmethod
