@@ -2,12 +2,14 @@
 
 import json
 
+import jsonschema
+
 import numpy as np
 import onnxruntime as ort
 import pytest
 import torch
 
-from motionscribe.text.export import DEFAULT_BUNDLE, INT8_FILE, _symmetric_int8, sha256
+from motionscribe.text.export import DEFAULT_BUNDLE, REPO_ROOT, INT8_FILE, _symmetric_int8, sha256
 from motionscribe.text.goldens import load_goldens
 from motionscribe.text.minilm import SentenceEncoder
 
@@ -41,8 +43,8 @@ def test_golden_embeddings_are_the_python_encoder(goldens, encoder):
 def test_int8_bundle_holds_cosine_on_every_golden(goldens, encoder):
     meta, embeddings = goldens
     path = DEFAULT_BUNDLE / INT8_FILE
-    info = json.loads((DEFAULT_BUNDLE / "text_encoder.json").read_text())
-    assert info["onnx"]["sha256"] == sha256(path) and info["onnx"]["bytes"] == path.stat().st_size < 30e6
+    entry = json.loads((DEFAULT_BUNDLE / "text_encoder.json").read_text())["manifest_entry"]
+    assert entry["onnx"]["sha256"] == sha256(path) and entry["onnx"]["bytes"] == path.stat().st_size < 30e6
     options = ort.SessionOptions()
     options.intra_op_num_threads = 1
     session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
@@ -55,6 +57,15 @@ def test_int8_bundle_holds_cosine_on_every_golden(goldens, encoder):
         (sentence,) = session.run(["sentence_embedding"], {"input_ids": ids, "attention_mask": mask})
         cosines.extend((sentence * embeddings[start:start + 32]).sum(1) / np.linalg.norm(sentence, axis=1))
     assert len(cosines) == meta["count"] and min(cosines) >= MIN_COSINE
+
+
+def test_bundle_entry_is_a_valid_manifest_text_encoder():
+    schema = json.loads((REPO_ROOT / "contracts" / "manifest.schema.json").read_text())
+    entry = json.loads((DEFAULT_BUNDLE / "text_encoder.json").read_text())["manifest_entry"]
+    subschema = {**schema["properties"]["text_encoder"], "definitions": schema["definitions"]}
+    jsonschema.validate(entry, subschema)
+    for name in ("tokenizer.json", "tokenizer_config.json", "special_tokens_map.json", "NOTICE", "LICENSE"):
+        assert (DEFAULT_BUNDLE / name).is_file(), name
 
 
 def test_symmetric_int8_per_channel():

@@ -137,13 +137,12 @@ def write_browser_bundle(fp32_path: Path, bundle_dir: Path) -> dict:
     (bundle_dir / "NOTICE").write_text(NOTICE.format(max_tokens=MAX_TOKENS))
     licence = Path(__file__).with_name("APACHE-2.0.txt")
     shutil.copyfile(licence, bundle_dir / "LICENSE")
-    info = {
+    entry = {
         "name": NAME,
         "tokenizer_dir": ".",
         "max_tokens": MAX_TOKENS,
         "hidden_size": HIDDEN_SIZE,
         "pooling": "mean",
-        "quantisation": "weight-only int8, symmetric, per output channel (MatMul) / per row (embedding table)",
         "onnx": {
             "file": INT8_FILE,
             "sha256": sha256(int8_path),
@@ -155,7 +154,13 @@ def write_browser_bundle(fp32_path: Path, bundle_dir: Path) -> dict:
                         {"name": "sentence_embedding", "dtype": "float32", "shape": ["B", HIDDEN_SIZE]}],
         },
     }
-    # A manifest's text_encoder entry, with paths relative to this folder (bundles prefix their own path).
+    info = {
+        "manifest_entry": entry,
+        "quantisation": "weight-only int8, symmetric, per output channel (MatMul) / per row (embedding table); "
+                        "Cast+Mul dequantisation, constant-folded by onnxruntime",
+        "licence": "Apache-2.0 (see NOTICE, LICENSE)",
+    }
+    # manifest_entry: a manifest's text_encoder entry, paths relative to this folder (bundles prefix their own).
     (bundle_dir / "text_encoder.json").write_text(json.dumps(info, indent=1) + "\n")
     return info
 
@@ -169,7 +174,8 @@ def main() -> None:
     export_fp32(args.fp32)
     info = write_browser_bundle(args.fp32, args.bundle_dir)
     print(f"fp32: {args.fp32} ({args.fp32.stat().st_size / 1e6:.1f} MB)")
-    print(f"int8: {args.bundle_dir / INT8_FILE} ({info['onnx']['bytes'] / 1e6:.1f} MB, sha256 {info['onnx']['sha256'][:12]})")
+    print(f"int8: {args.bundle_dir / INT8_FILE} ({info['manifest_entry']['onnx']['bytes'] / 1e6:.1f} MB, "
+          f"sha256 {info['manifest_entry']['onnx']['sha256'][:12]})")
 
 
 if __name__ == "__main__":
