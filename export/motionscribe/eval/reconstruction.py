@@ -31,12 +31,16 @@ PIXELS_PER_UNIT = 512 * 0.8
 WINDOW = 64
 
 
-def load_tokenizer(path: str | Path) -> MotionVQ:
-    state = torch.load(path, map_location="cpu", weights_only=False)
+def tokenizer_from_state(state: dict) -> MotionVQ:
+    """A tokenizer from a training checkpoint's {"model": state_dict, "config": ...} (train/runtime.py)."""
     config = {k: v for k, v in state["config"].items() if k != "train"}
     model = build_tokenizer(config)
     model.load_state_dict(state["model"])
     return model.eval()
+
+
+def load_tokenizer(path: str | Path) -> MotionVQ:
+    return tokenizer_from_state(torch.load(path, map_location="cpu", weights_only=False))
 
 
 @torch.no_grad()
