@@ -9,6 +9,22 @@ function recordRequests(page: Page): string[] {
   return urls;
 }
 
+/** Waits for the bundle to load, failing at once with the page's error message if it does not. */
+async function waitForReady(page: Page) {
+  const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
+  const error = page.getByTestId('error');
+  await expect(ready.or(error)).toBeVisible();
+  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
+}
+
+/** Waits for a generation to finish, failing at once with the page's error message if it does not. */
+async function waitForGenerated(page: Page) {
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  const error = page.getByTestId('error');
+  await expect(done.or(error)).toBeVisible({ timeout: 90_000 });
+  if (await error.isVisible()) throw new Error(`Generation failed: ${await error.textContent()}`);
+}
+
 async function generate(page: Page, text: string) {
   await page.getByLabel('Describe a motion').fill(text);
   await page.getByRole('button', { name: 'Generate' }).click();
@@ -17,12 +33,12 @@ async function generate(page: Page, text: string) {
 test('a prompt becomes a moving OpenPose skeleton, with no request leaving our origin', async ({ page }) => {
   const urls = recordRequests(page);
   await page.goto('/?models=fixtures');
+  await waitForReady(page);
   await expect(page.getByTestId('fixture-note')).toBeVisible();
   await expect(page.getByTestId('licence')).toContainText('Licence:');
-  await expect(page.getByTestId('status')).toContainText('Ready');
 
   await generate(page, 'a person walks forward and waves');
-  await expect(page.getByTestId('status')).toContainText('Generated', { timeout: 90_000 });
+  await waitForGenerated(page);
 
   const player = page.getByTestId('generated-player');
   const canvas = player.locator('canvas');
@@ -60,8 +76,9 @@ test('a prompt becomes a moving OpenPose skeleton, with no request leaving our o
 
 test('an error keeps the text and the last good animation', async ({ page }) => {
   await page.goto('/?models=fixtures');
+  await waitForReady(page);
   await generate(page, 'someone jumps');
-  await expect(page.getByTestId('status')).toContainText('Generated', { timeout: 90_000 });
+  await waitForGenerated(page);
   const canvas = page.getByTestId('generated-player').locator('canvas');
 
   await page.getByLabel('Describe a motion').fill('   ');

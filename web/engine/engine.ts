@@ -21,6 +21,8 @@ export interface GenerateRequest {
   /** Generator id; the manifest's first generator when omitted. */
   generator?: string;
   seconds: number | 'auto';
+  /** Exact number of motion tokens (time steps); overrides `seconds`. */
+  tokens?: number;
   seed: number;
   temperature?: number;
   topK?: number;
@@ -64,7 +66,7 @@ export class Engine {
     readonly manifest: Manifest,
     readonly manifestLocation: string,
     private readonly loader: Loader,
-    private readonly text: TextEncoderModel,
+    readonly text: TextEncoderModel,
     private readonly onProgress: (p: LoadProgress) => void,
   ) {}
 
@@ -170,6 +172,9 @@ export class Engine {
     const spec = this.generatorSpec(req.generator);
     if (!Number.isInteger(req.seed)) throw new GenerateRequestError(`Seed must be a whole number, got ${req.seed}`);
     const opts = this.samplingOptions(spec, req);
+    if (req.tokens !== undefined && !(Number.isInteger(req.tokens) && req.tokens >= 1 && req.tokens <= spec.max_tokens)) {
+      throw new GenerateRequestError(`Token count must be a whole number in 1..${spec.max_tokens}, got ${req.tokens}`);
+    }
     const tokenized = this.text.tokenize(req.text);
     const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
 
@@ -183,13 +188,14 @@ export class Engine {
     let codes: Int32Array;
     if (generator.kind === 'autoregressive') {
       if (req.inpaint) throw new GenerateRequestError('Inpainting needs a masked generator');
-      const length = req.seconds === 'auto' ? null : this.tokensForSeconds(spec, req.seconds);
+      const length = req.tokens ?? (req.seconds === 'auto' ? null : this.tokensForSeconds(spec, req.seconds));
       codes = await generator.generate(text, length, opts, rng, trace);
       if (codes.length === 0) throw new Error('The model ended the motion before its first token; try another seed or a fixed duration');
     } else {
       const C = generator.tokenizer.columns;
       let length: number;
       if (req.inpaint) length = req.inpaint.tokens.length / C;
+      else if (req.tokens !== undefined) length = req.tokens;
       else if (req.seconds === 'auto') length = await generator.estimateLength(text);
       else length = this.tokensForSeconds(spec, req.seconds);
       codes = await generator.generate(text, { length, steps: opts.steps, kept: req.inpaint?.tokens, editable: req.inpaint?.editable }, opts, rng, trace);

@@ -33,8 +33,6 @@ function splitRows(data: Float32Array, guided: boolean): Logits {
 }
 
 export interface StepTrace {
-  /** Called after each model call with the raw logits (for parity tests and progress). */
-  onLogits?: (call: number, logits: Float32Array) => void;
   onProgress?: (done: number, total: number) => void;
 }
 
@@ -42,15 +40,36 @@ export class AutoregressiveGenerator {
   readonly kind = 'autoregressive';
   constructor(readonly spec: GeneratorSpec, readonly tokenizer: TokenizerSpec, private readonly session: ort.InferenceSession) {}
 
-  async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
+  /** The step function of one generation: owns its key/value cache; call with s = 0, 1, 2, ... in order. */
+  stepper(text: TextCondition, guided: boolean): (token: number, s: number) => Promise<Float32Array> {
     const cache = this.spec.cache!;
-    const guided = opts.guidance !== 1;
     const B = guided ? 2 : 1;
     const cacheDims = [cache.layers, B, cache.heads, cache.length, cache.head_dim];
     const cacheSize = cacheDims.reduce((a, b) => a * b, 1);
     let cacheK = float32Tensor(new Float32Array(cacheSize), cacheDims);
     let cacheV = float32Tensor(new Float32Array(cacheSize), cacheDims);
     const textInputs = textBatch(text, guided);
+    let expected = 0;
+    return async (token, s) => {
+      if (s !== expected) throw new Error(`Autoregressive steps must run in order: expected step ${expected}, got ${s}`);
+      expected += 1;
+      const out = await this.session.run({
+        token: int64Tensor(new Array<number>(B).fill(token), [B, 1]),
+        step: int64Tensor([s], [1]),
+        ...textInputs,
+        cache_k: cacheK,
+        cache_v: cacheV,
+      });
+      cacheK = out.cache_k_out;
+      cacheV = out.cache_v_out;
+      return finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
+    };
+  }
+
+  /** Codes for a fixed `length` of tokens, or until `end` when length is null. */
+  async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
+    const guided = opts.guidance !== 1;
+    const step = this.stepper(text, guided);
     const special = this.spec.special_tokens;
     const total = length ?? this.spec.max_tokens;
     const codes = await sampleAutoregressive(
@@ -58,17 +77,7 @@ export class AutoregressiveGenerator {
       opts,
       rng,
       async (token, s) => {
-        const out = await this.session.run({
-          token: int64Tensor(new Array<number>(B).fill(token), [B, 1]),
-          step: int64Tensor([s], [1]),
-          ...textInputs,
-          cache_k: cacheK,
-          cache_v: cacheV,
-        });
-        cacheK = out.cache_k_out;
-        cacheV = out.cache_v_out;
-        const logits = finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
-        trace.onLogits?.(s, logits);
+        const logits = await step(token, s);
         trace.onProgress?.(s + 1, total);
         return splitRows(logits, guided);
       },
@@ -99,37 +108,46 @@ export class MaskedGenerator {
     return this.lengthEstimator !== null;
   }
 
-  /** Most likely token count for a sentence (index i of length_logits means i+1 tokens). */
-  async estimateLength(text: TextCondition): Promise<number> {
+  /** length_logits [max_tokens] for a sentence: index i means i+1 tokens. */
+  async lengthLogits(text: TextCondition): Promise<Float32Array> {
     if (!this.lengthEstimator) throw new Error(`Generator "${this.spec.id}" has no length estimator; choose a duration in seconds`);
     const out = await this.lengthEstimator.run({ sentence_embedding: float32Tensor(text.sentenceEmbedding, [1, text.hidden]) });
-    const logits = finiteFloats(out.length_logits, `generator "${this.spec.id}" length_logits`);
-    return Math.min(argmax(logits) + 1, this.spec.max_tokens);
+    return finiteFloats(out.length_logits, `generator "${this.spec.id}" length_logits`);
+  }
+
+  /** Most likely token count for a sentence. */
+  async estimateLength(text: TextCondition): Promise<number> {
+    return Math.min(argmax(await this.lengthLogits(text)) + 1, this.spec.max_tokens);
+  }
+
+  /** One model pass over flat [N*C] ids: logits [B*N*C*K], B = 2 (cond, uncond) when guided. */
+  async predict(text: TextCondition, ids: Int32Array, guided: boolean): Promise<Float32Array> {
+    const C = this.tokenizer.columns;
+    const K = this.tokenizer.codebook_size;
+    const N = ids.length / C;
+    const B = guided ? 2 : 1;
+    const batch = new Int32Array(B * ids.length);
+    for (let b = 0; b < B; b++) batch.set(ids, b * ids.length);
+    const out = await this.session.run({ tokens: int64Tensor(batch, [B, N, C]), ...textBatch(text, guided) });
+    const logits = finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
+    if (logits.length !== B * N * C * K) throw new Error(`Masked logits hold ${logits.length} values, expected ${B}x${N}x${C}x${K}`);
+    return logits;
   }
 
   async generate(text: TextCondition, request: MaskedRequest, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
     const N = request.length;
     if (!Number.isInteger(N) || N < 1 || N > this.spec.max_tokens) throw new Error(`Token count ${N} is outside 1..${this.spec.max_tokens}`);
-    const C = this.tokenizer.columns;
-    const K = this.tokenizer.codebook_size;
     const guided = opts.guidance !== 1;
-    const B = guided ? 2 : 1;
-    const textInputs = textBatch(text, guided);
-    let call = 0;
+    let calls = 0;
     return sampleMasked(
-      { length: N, columns: C, codebookSize: K, maskId: this.spec.special_tokens.mask, steps: request.steps,
-        kept: request.kept ?? null, editable: request.editable ?? null },
+      { length: N, columns: this.tokenizer.columns, codebookSize: this.tokenizer.codebook_size,
+        maskId: this.spec.special_tokens.mask, steps: request.steps, kept: request.kept ?? null, editable: request.editable ?? null },
       opts,
       rng,
       async (ids) => {
-        const batch = new Int32Array(B * ids.length);
-        for (let b = 0; b < B; b++) batch.set(ids, b * ids.length);
-        const out = await this.session.run({ tokens: int64Tensor(batch, [B, N, C]), ...textInputs });
-        const logits = finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
-        if (logits.length !== B * N * C * K) throw new Error(`Masked logits hold ${logits.length} values, expected ${B}x${N}x${C}x${K}`);
-        trace.onLogits?.(call, logits);
-        call += 1;
-        trace.onProgress?.(call, request.steps);
+        const logits = await this.predict(text, ids, guided);
+        calls += 1;
+        trace.onProgress?.(calls, request.steps);
         return splitRows(logits, guided);
       },
     );

@@ -20,8 +20,13 @@ export function defaultThreadCount(): number {
 
 let configured = false;
 
-/** Sets ORT's global WASM settings; they take effect before the first session only, so later calls must agree. */
-export function configureRuntime(options: RuntimeOptions = {}): void {
+/**
+ * Sets ORT's global WASM settings. They take effect before the first session only, so a later call with
+ * options must agree with the first; a call without options keeps whatever is set (defaults if nothing).
+ */
+export function configureRuntime(options?: RuntimeOptions): void {
+  if (configured && options === undefined) return;
+  options ??= {};
   const numThreads = options.numThreads ?? defaultThreadCount();
   if (configured) {
     if (ort.env.wasm.numThreads !== numThreads || (options.wasmPaths ?? undefined) !== (ort.env.wasm.wasmPaths ?? undefined)) {

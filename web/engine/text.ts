@@ -1,5 +1,5 @@
-// Text conditioning: transformers.js tokenizer from the bundle (our origin / file system only), padded to
-// the encoder's fixed length, then the text encoder ONNX.
+// Text conditioning: transformers.js tokenizer from the bundle (our origin / file system only), then the
+// text encoder ONNX.
 import { AutoTokenizer, env, type PreTrainedTokenizer } from '@huggingface/transformers';
 import type { Manifest } from '../contracts/manifest';
 import { createSession, finiteFloats, int64Tensor, type ort } from './session';
@@ -11,11 +11,25 @@ export class TextInputError extends Error {
   }
 }
 
+/**
+ * transformers.js 4.3 skips its local-file check when the local path is a full http(s) URL (and remote
+ * loading is off), so on the web it wants a root-relative path on our origin; in Node, a file path.
+ */
+export function localModelPath(bundleFolder: string): string {
+  if (!/^https?:/.test(bundleFolder)) return bundleFolder;
+  const url = new URL(bundleFolder);
+  const here = (globalThis as { location?: { origin: string } }).location?.origin;
+  if (here !== undefined && url.origin !== here) {
+    throw new Error(`The text tokenizer must be on this site (${here}), not ${url.origin}`);
+  }
+  return url.pathname;
+}
+
 /** Loads `tokenizerDir` (relative to the bundle folder) with transformers.js, never reaching a remote host. */
 export async function loadTextTokenizer(bundleFolder: string, tokenizerDir: string): Promise<PreTrainedTokenizer> {
   env.allowRemoteModels = false;
   env.allowLocalModels = true;
-  env.localModelPath = bundleFolder;
+  env.localModelPath = localModelPath(bundleFolder);
   env.useBrowserCache = false;
   env.useFSCache = false;
   env.useWasmCache = false;
@@ -27,30 +41,37 @@ export async function loadTextTokenizer(bundleFolder: string, tokenizerDir: stri
 }
 
 export interface TokenizedText {
-  /** [maxTokens] ids, padded. */
+  /** [L] ids, special tokens included, unpadded (L <= maxTokens). */
   inputIds: number[];
-  /** [maxTokens] 1 for real tokens, 0 for padding. */
+  /** [L] ones; padding is never needed for one caption (the graphs take any L, and masks padded slots). */
   attentionMask: number[];
-  /** Tokens before padding (special tokens included). */
-  length: number;
 }
 
-/** Tokenizes one text to exactly `maxTokens` ids; texts that would need truncating are refused. */
+/**
+ * Tokenizes one caption as the Python side does (export/motionscribe/goldens.py): unpadded, special
+ * tokens included. A text over `maxTokens` is refused rather than silently cut.
+ */
 export function tokenizeText(tokenizer: PreTrainedTokenizer, text: string, maxTokens: number): TokenizedText {
   const trimmed = text.trim();
   if (trimmed === '') throw new TextInputError('Type a description of the motion first.');
-  const unpadded = tokenizer(trimmed, { add_special_tokens: true });
-  const length = (unpadded.input_ids as { dims: number[] }).dims.at(-1) ?? 0;
-  if (length > maxTokens) {
+  const encoded = tokenizer(trimmed, { add_special_tokens: true, padding: false, truncation: false });
+  const inputIds = Array.from(encoded.input_ids.data as BigInt64Array, Number);
+  if (inputIds.length > maxTokens) {
     throw new TextInputError(
-      `The text is ${length} tokens long; this model reads at most ${maxTokens} (about ${Math.round(maxTokens * 0.75)} words). Shorten it.`,
+      `The text is ${inputIds.length} tokens long; this model reads at most ${maxTokens} (about ${Math.round(maxTokens * 0.75)} words). Shorten it.`,
     );
   }
-  const padded = tokenizer(trimmed, { padding: 'max_length', truncation: true, max_length: maxTokens });
-  const inputIds = Array.from(padded.input_ids.data as BigInt64Array, Number);
-  const attentionMask = Array.from(padded.attention_mask.data as BigInt64Array, Number);
-  if (inputIds.length !== maxTokens) throw new Error(`Tokenizer padded to ${inputIds.length} ids, expected ${maxTokens}`);
-  return { inputIds, attentionMask, length };
+  return { inputIds, attentionMask: inputIds.map(() => 1) };
+}
+
+/** Pads tokenized text to `length` (pad id 0, mask 0): equivalent input for the graphs, used to check masking. */
+export function padTokens(tokens: TokenizedText, length: number, padId = 0): TokenizedText {
+  const extra = length - tokens.inputIds.length;
+  if (extra < 0) throw new Error(`Cannot pad ${tokens.inputIds.length} tokens to ${length}`);
+  return {
+    inputIds: [...tokens.inputIds, ...new Array<number>(extra).fill(padId)],
+    attentionMask: [...tokens.attentionMask, ...new Array<number>(extra).fill(0)],
+  };
 }
 
 export interface TextCondition {
