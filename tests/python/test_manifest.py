@@ -59,6 +59,16 @@ def test_schema_rejects_bad_manifests(manifest):
         validate_manifest(bad)
 
 
+def test_a_bundle_of_tokenizers_only_is_valid(manifest):
+    # no text-to-motion yet, but reconstruction works: generators may be empty, tokenizers may not
+    tokenizers_only = copy.deepcopy(manifest)
+    tokenizers_only["generators"] = []
+    validate_manifest(tokenizers_only)
+    tokenizers_only["tokenizers"] = []
+    with pytest.raises(BundleError, match="schema"):
+        validate_manifest(tokenizers_only)
+
+
 def test_wrong_sha256_is_rejected(bundle):
     _rewrite(bundle, lambda m: m["tokenizers"][0]["encoder"].update(sha256="0" * 64))
     with pytest.raises(BundleError, match="sha256"):

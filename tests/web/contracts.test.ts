@@ -80,6 +80,14 @@ describe('manifest validation', () => {
     await checkBundleFiles(manifest, FIXTURE_MANIFEST, fileLoader());
   });
 
+  it('accepts a bundle of tokenizers only (no generators), but not one without tokenizers', () => {
+    const m = minimalManifest();
+    m.generators = [];
+    expect(validateManifest(m, 'm.json').generators).toEqual([]);
+    m.tokenizers = [];
+    expect(rejection(m)).toContain('field /tokenizers must NOT have fewer than 1 items');
+  });
+
   it('names the file and the missing field', () => {
     const m: Partial<Manifest> = minimalManifest();
     delete m.provenance;

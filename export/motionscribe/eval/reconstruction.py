@@ -66,7 +66,8 @@ def split_windows(motions: list[np.ndarray]) -> np.ndarray:
 
 
 def evaluate(tokenizers: dict[str, MotionVQ], ds: MotionDataset, repeats: int = 20, pairs: int = 300,
-             seed: int = 0) -> dict:
+             seed: int = 0, own_extractor_only: bool = False) -> dict:
+    """own_extractor_only: FID/Diversity of each reconstruction with its own encoder only (for ablations)."""
     motions = [ds.motion(i) for i in range(len(ds))]
     motions = [m[: len(m) // DOWNSAMPLE * DOWNSAMPLE] for m in motions if len(m) >= 4 * DOWNSAMPLE]
     real_windows = split_windows(motions)
@@ -103,6 +104,8 @@ def evaluate(tokenizers: dict[str, MotionVQ], ds: MotionDataset, repeats: int = 
         real = features(extractor, real_windows)
         cols = {}
         for row_name, windows in recon_windows.items():
+            if own_extractor_only and row_name not in ("ground truth", ex_name):
+                continue
             feats = features(extractor, windows)
             fids, divs = [], []
             for r in range(repeats):
@@ -125,14 +128,19 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--out", required=True)
     p.add_argument("--title", default="Tokenizer reconstruction")
+    p.add_argument("--own-extractor-only", action="store_true",
+                   help="FID/Diversity with each tokenizer's own encoder only (the ablation table needs no more)")
     args = p.parse_args(argv)
     torch.set_num_threads(max(1, torch.get_num_threads()))
-    tokenizers = {}
+    tokenizers, steps = {}, {}
     for item in args.tokenizer:
         name, _, path = item.partition("=")
-        tokenizers[name] = load_tokenizer(path)
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        tokenizers[name], steps[name] = tokenizer_from_state(state), int(state.get("step", -1))
     ds = MotionDataset(args.data, args.split)
-    result = evaluate(tokenizers, ds, repeats=args.repeats)
+    result = evaluate(tokenizers, ds, repeats=args.repeats, own_extractor_only=args.own_extractor_only)
+    for name, row in result["rows"].items():
+        row["steps"] = steps[name]
     document = {"title": args.title, "split": args.split, "code_version": code_version(),
                 "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                 "pixels_per_unit": PIXELS_PER_UNIT, "checkpoints": dict(i.partition("=")[::2] for i in args.tokenizer),

@@ -1,0 +1,317 @@
+"""A shipped model bundle (public/models/<id>/) from trained checkpoints, as a bundle config says.
+
+    cd export && uv run python -m motionscribe.bundle --config configs/bundle_bandai.json --out ../public/models/bandai
+
+The config (export/configs/bundle_*.json, paths relative to export/) names the tokenizer checkpoints (required),
+the generator checkpoints (left out while they do not exist), metrics files to copy (when present), the
+provenance, and the text encoder: a folder holding `text_encoder.json` (the browser MiniLM bundle,
+public/models/minilm/), which the manifest points at through a relative path instead of copying its ONNX.
+Writes the ONNX graphs (each checked against torch with onnxruntime), manifest.json (validated), a NOTICE with
+the licence terms, and the bundle's entry in public/models/index.json.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from . import bundle_parts
+from .eval.protocol import code_version
+from .eval.reconstruction import tokenizer_from_state
+from .manifest import BundleError, build_manifest, sha256_file, validate_bundle, write_manifest
+from .models.ar.transformer import ARConfig, ARTransformer
+from .models.length_estimator import LengthConfig, LengthEstimator
+from .models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
+from .models.vq import MotionVQ
+from .skeleton import REPO_ROOT
+
+EXPORT_DIR = REPO_ROOT / "export"
+MODELS_DIR = REPO_ROOT / "public" / "models"
+INDEX_NAME = "index.json"
+NOTICE_NAME = "NOTICE"
+TEXT_ENCODER_JSON = "text_encoder.json"
+
+
+@dataclass
+class Checkpoint:
+    path: Path
+    state: dict
+
+    @property
+    def step(self) -> int | None:
+        return self.state.get("step")
+
+    def config(self) -> dict:
+        """The model's config: the saved one without its training schedule ("train") and notes ("_...")."""
+        return {k: v for k, v in self.state["config"].items() if k != "train" and not k.startswith("_")}
+
+
+def resolve(path: str | Path, base: Path = EXPORT_DIR) -> Path:
+    return Path(os.path.normpath(base / path))  # absolute paths stay as given; no symlinks followed
+
+
+def find_checkpoint(path: Path, allow_latest: bool) -> Path | None:
+    """`path` when it exists; else, with allow_latest, the run's latest.pt beside it (training not finished)."""
+    if path.is_file():
+        return path
+    latest = path.with_name("latest.pt")
+    if allow_latest and latest.is_file():
+        return latest
+    return None
+
+
+def load_checkpoint(path: Path) -> Checkpoint:
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    if not isinstance(state, dict) or "model" not in state or "config" not in state:
+        raise BundleError(f"{path}: not a training checkpoint ({{'model', 'config', 'step'}})")
+    return Checkpoint(path, state)
+
+
+def _describe(name: str, ckpt: Checkpoint) -> str:
+    where = ckpt.path.relative_to(EXPORT_DIR).as_posix() if ckpt.path.is_relative_to(EXPORT_DIR) else str(ckpt.path)
+    unfinished = " (latest.pt: training not finished)" if ckpt.path.name == "latest.pt" else ""
+    return f"{name}: {where}, step {ckpt.step}{unfinished}"
+
+
+def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionVQ], list[str]]:
+    models, notes = {}, []
+    for item in config["tokenizers"]:
+        path = find_checkpoint(resolve(item["checkpoint"]), allow_latest)
+        if path is None:
+            raise BundleError(f"tokenizer {item['id']}: no checkpoint at {item['checkpoint']}"
+                              + ("" if allow_latest else " (--allow-latest takes latest.pt)"))
+        ckpt = load_checkpoint(path)
+        models[item["id"]] = tokenizer_from_state(ckpt.state)
+        notes.append(_describe(f"tokenizer {item['id']}", ckpt))
+    return models, notes
+
+
+def _module(ckpt: Checkpoint, config_cls, model_cls):
+    model = model_cls(config_cls.from_dict(ckpt.config()))
+    model.load_state_dict(ckpt.state["model"])
+    return model.eval()
+
+
+def _check_generator(item: dict, model, tokenizer: MotionVQ, text_hidden: int) -> None:
+    cfg = model.config
+    if cfg.codebook_size != tokenizer.config.codebook_size:
+        raise BundleError(f"generator {item['id']}: codebook {cfg.codebook_size} != tokenizer {item['tokenizer']}'s "
+                          f"{tokenizer.config.codebook_size}")
+    if getattr(cfg, "columns", 1) != tokenizer.columns:
+        raise BundleError(f"generator {item['id']}: {getattr(cfg, 'columns', 1)} columns != tokenizer "
+                          f"{item['tokenizer']}'s {tokenizer.columns}")
+    if cfg.text_dim != text_hidden:
+        raise BundleError(f"generator {item['id']}: text_dim {cfg.text_dim} != the text encoder's {text_hidden}")
+
+
+def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionVQ], text_hidden: int,
+                      allow_latest: bool) -> tuple[list[dict], list[str]]:
+    """Generators whose checkpoints exist, exported; a note for each one exported or left out."""
+    entries, notes = [], []
+    for item in config.get("generators", []):
+        if item["tokenizer"] not in tokenizers:
+            raise BundleError(f"generator {item['id']}: unknown tokenizer {item['tokenizer']!r}")
+        path = find_checkpoint(resolve(item["checkpoint"]), allow_latest)
+        length_path = None
+        if item.get("length_estimator"):
+            length_path = find_checkpoint(resolve(item["length_estimator"]), allow_latest)
+        if path is None or (item.get("length_estimator") and length_path is None):
+            notes.append(f"generator {item['id']}: left out (no checkpoint yet)")
+            continue
+        ckpt = load_checkpoint(path)
+        tokenizer = tokenizers[item["tokenizer"]]
+        if item["kind"] == "autoregressive":
+            model = _module(ckpt, ARConfig, ARTransformer)
+            _check_generator(item, model, tokenizer, text_hidden)
+            entries.append(bundle_parts.export_autoregressive(out_dir, item["id"], item["title"], item["tokenizer"],
+                                                              model, item.get("defaults", {})))
+        elif item["kind"] == "masked":
+            model = _module(ckpt, MaskedConfig, MaskedTransformer)
+            _check_generator(item, model, tokenizer, text_hidden)
+            length = None
+            if length_path is not None:
+                length_ckpt = load_checkpoint(length_path)
+                length = _module(length_ckpt, LengthConfig, LengthEstimator)
+                if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
+                    raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
+                notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
+            entries.append(bundle_parts.export_masked(out_dir, item["id"], item["title"], item["tokenizer"], model,
+                                                      length, item.get("defaults", {})))
+        else:
+            raise BundleError(f"generator {item['id']}: unknown kind {item['kind']!r}")
+        notes.append(_describe(f"generator {item['id']}", ckpt))
+    return entries, notes
+
+
+def shared_text_encoder(text_dir: Path, out_dir: Path) -> dict:
+    """The manifest's text_encoder block for a text encoder kept in its own folder (not copied): its
+    `text_encoder.json` "manifest_entry" with the paths made relative to the new bundle folder."""
+    info = json.loads((text_dir / TEXT_ENCODER_JSON).read_text(encoding="utf-8"))
+    entry = json.loads(json.dumps(info["manifest_entry"]))
+    # abspath, not resolve: a symlinked sibling folder stays a sibling
+    relative = Path(os.path.relpath(os.path.abspath(text_dir), os.path.abspath(out_dir))).as_posix()
+    onnx_path = text_dir / entry["onnx"]["file"]
+    if sha256_file(onnx_path) != entry["onnx"]["sha256"]:
+        raise BundleError(f"{onnx_path}: sha256 differs from {TEXT_ENCODER_JSON}; re-export the text encoder")
+    entry["onnx"]["file"] = f"{relative}/{entry['onnx']['file']}"
+    entry["tokenizer_dir"] = os.path.normpath(f"{relative}/{entry['tokenizer_dir']}").replace(os.sep, "/")
+    return entry
+
+
+def shared_normalisation(tokenizers: dict[str, MotionVQ]) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The per-joint mean/std when every tokenizer uses the same (they are inside each graph anyway)."""
+    means = [vq.mean.numpy() for vq in tokenizers.values()]
+    stds = [vq.std.numpy() for vq in tokenizers.values()]
+    if all(np.allclose(m, means[0], atol=1e-6) for m in means) and all(np.allclose(s, stds[0], atol=1e-6) for s in stds):
+        return means[0], stds[0]
+    return None, None
+
+
+def collect_metrics(spec: dict | None) -> dict | None:
+    """Numeric leaves named in spec["keys"] of each metrics file that exists, keyed by their dotted path."""
+    if not spec:
+        return None
+    values, sources = {}, []
+    keys = set(spec["keys"])
+    for name in spec["files"]:
+        path = resolve(name)
+        if not path.is_file():
+            continue
+        document = json.loads(path.read_text(encoding="utf-8"))
+        stem = path.stem
+        for key, value in _numeric_leaves(document):
+            if key.rsplit(".", 1)[-1] in keys:
+                values[f"{stem}.{key}"] = value
+        stamp = ", ".join(f"{k} {document[k]}" for k in ("created", "code_version") if k in document)
+        sources.append(f"export/{name}" + (f" ({stamp})" if stamp else ""))
+    if not sources:
+        return None
+    return {"source": "; ".join(sources), "values": values}
+
+
+def _numeric_leaves(obj, prefix: str = ""):
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            yield from _numeric_leaves(value, f"{prefix}{key}.")
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool) and np.isfinite(obj):
+        yield prefix[:-1], float(obj)
+
+
+def notice_text(config: dict, text_encoder: dict, text_licence: str | None) -> str:
+    p = config["provenance"]
+    use = ("Commercial use is allowed." if p["commercial_use"] else
+           "NON-COMMERCIAL USE ONLY. The model weights in this folder were trained on data licensed "
+           f"{p['licence']}; they may be used under the same terms only: no commercial use, attribution required.")
+    lines = [f"{config['title']} ({config['id']})", "", use, "", f"Training data: {p['data']}"]
+    if p.get("source_url"):
+        lines.append(f"Source: {p['source_url']}")
+    lines.append(f"Licence: {p['licence']}" + (f" ({p['licence_url']})" if p.get("licence_url") else ""))
+    if p.get("citation"):
+        lines += ["", "Please cite:", p["citation"]]
+    folder = text_encoder["tokenizer_dir"]
+    lines += ["", f"The text encoder ({text_encoder['name']}) is not in this folder but in {folder}/, under its own "
+              f"licence: {text_licence or 'see that folder'}.", ""]
+    return "\n".join(lines)
+
+
+def provenance(config: dict, notes: list[str]) -> dict:
+    p = config["provenance"]
+    out = {"data": p["data"], "licence": p["licence"], "commercial_use": p["commercial_use"]}
+    if p.get("citation"):
+        out["citation"] = p["citation"]
+    out["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    out["code_version"] = code_version()
+    text = [p["notes"]] if p.get("notes") else []
+    if p.get("source_url"):
+        text.append(f"Data source: {p['source_url']}.")
+    text.append(f"Written by export/motionscribe/bundle.py; see {NOTICE_NAME}. " + "; ".join(notes) + ".")
+    out["notes"] = " ".join(text)
+    return out
+
+
+def build_bundle(config: dict, out_dir: str | Path, allow_latest: bool = False) -> dict:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    text_dir = resolve(config["text_encoder"])
+    text_encoder = shared_text_encoder(text_dir, out_dir)
+    tokenizers, notes = load_tokenizers(config, allow_latest)
+    tokenizer_entries = bundle_parts.export_tokenizers(out_dir, tokenizers)
+    generators, generator_notes = export_generators(config, out_dir, tokenizers, text_encoder["hidden_size"],
+                                                    allow_latest)
+    motion = config["motion"]
+    mean, std = shared_normalisation(tokenizers)
+    manifest = build_manifest(
+        id=config["id"], title=config["title"], description=config.get("description"),
+        motion=bundle_parts.motion_block(motion["fps"], motion["max_frames"], motion["min_frames"], motion["origin"],
+                                         motion["unit"], motion.get("y_axis", "down"), mean, std),
+        text_encoder=text_encoder, tokenizers=tokenizer_entries, generators=generators,
+        metrics=collect_metrics(config.get("metrics")), provenance=provenance(config, notes + generator_notes))
+    manifest = bundle_parts.round_floats(manifest)
+    write_manifest(out_dir, manifest)
+    text_licence = json.loads((text_dir / TEXT_ENCODER_JSON).read_text(encoding="utf-8")).get("licence")
+    (out_dir / NOTICE_NAME).write_text(notice_text(config, text_encoder, text_licence), encoding="utf-8")
+    _remove_stale_onnx(out_dir, manifest)
+    return validate_bundle(out_dir)
+
+
+def _remove_stale_onnx(out_dir: Path, manifest: dict) -> None:
+    """ONNX files a previous build wrote that this manifest no longer names (a renamed tokenizer, say)."""
+    named = {t[k]["file"] for t in manifest["tokenizers"] for k in ("encoder", "decoder")}
+    named |= {g[k]["file"] for g in manifest["generators"] for k in ("onnx", "length_estimator") if k in g}
+    for path in out_dir.glob("*.onnx"):
+        if path.name not in named:
+            path.unlink()
+
+
+def update_index(index_path: str | Path, bundle_id: str, manifest_path: str, title: str, make_default: bool) -> dict:
+    """Adds or replaces the bundle's entry in models/index.json (keeping its place); the default changes only
+    when asked (or when the index is new)."""
+    index_path = Path(index_path)
+    if index_path.is_file():
+        index = json.loads(index_path.read_text(encoding="utf-8"))
+    else:
+        index = {"default": bundle_id, "bundles": []}
+    entry = {"id": bundle_id, "path": manifest_path, "title": title}
+    bundles = index["bundles"]
+    where = next((i for i, b in enumerate(bundles) if b["id"] == bundle_id), None)
+    if where is None:
+        bundles.append(entry)
+    else:
+        bundles[where] = entry
+    if make_default:
+        index["default"] = bundle_id
+    index_path.write_text(json.dumps(index, indent=2) + "\n", encoding="utf-8")
+    return index
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", type=Path, required=True)
+    parser.add_argument("--out", type=Path, help="bundle folder (default: public/models/<id>)")
+    parser.add_argument("--index", type=Path, help="models index to update (default: index.json beside --out)")
+    parser.add_argument("--no-index", action="store_true", help="leave the models index alone")
+    parser.add_argument("--allow-latest", action="store_true",
+                        help="take latest.pt where final.pt is missing (a preview of unfinished training)")
+    args = parser.parse_args(argv)
+    config = json.loads(args.config.read_text(encoding="utf-8"))
+    out = args.out or MODELS_DIR / config["id"]
+    manifest = build_bundle(config, out, args.allow_latest)
+    for path in sorted(out.iterdir()):
+        if path.is_file():
+            print(f"{path.stat().st_size:>9}  {path.name}")
+    print(f"{manifest['id']}: {len(manifest['tokenizers'])} tokenizers, {len(manifest['generators'])} generators")
+    if not args.no_index:
+        index_path = args.index or out.parent / INDEX_NAME
+        manifest_path = Path(os.path.relpath(out.resolve() / "manifest.json", index_path.parent.resolve())).as_posix()
+        index = update_index(index_path, config["id"], manifest_path, config["title"], bool(config.get("default")))
+        print(f"{index_path}: {len(index['bundles'])} bundles, default {index['default']!r}")
+
+
+if __name__ == "__main__":
+    main()
