@@ -1,18 +1,23 @@
 #!/usr/bin/env bash
-# Trains the three compared tokenizers on the same schedule (configs' "train" blocks), then evaluates
-# reconstruction on the test split. Resumable: run it again after an interruption and each run continues
-# from its checkpoint. Extra arguments go to every training run (e.g. --max-minutes 25, --threads 2).
+# Trains the compared tokenizers on the same schedule (configs' "train" blocks), then evaluates
+# reconstruction on the test split and writes the generated tables. Resumable: run it again after an
+# interruption and each run continues from its checkpoint. Extra arguments go to every training run
+# (e.g. --max-minutes 25, --threads 2).
 #   scripts/train-tokenizers.sh [--data DIR] [train args...]
 set -euo pipefail
 cd "$(dirname "$0")/../export"
 DATA=../data/bandai
 if [ "${1:-}" = "--data" ]; then DATA=$2; shift 2; fi
-for cfg in vq_conv2d vq_conv1d vq_joint2d_c6; do
+CONFIGS=(vq_conv1d vq_conv2d vq_joint2d_c6 ${EXTRA_TOKENIZERS:-})
+for cfg in "${CONFIGS[@]}"; do
   uv run --frozen python -m motionscribe.train.vq --config configs/$cfg.json --data "$DATA" "$@"
 done
 args=()
-for cfg in vq_conv1d vq_conv2d vq_joint2d_c6; do
+for cfg in "${CONFIGS[@]}"; do
   ck=checkpoints/$cfg/final.pt; [ -f "$ck" ] || ck=checkpoints/$cfg/latest.pt
   args+=(--tokenizer "${cfg#vq_}=$ck")
 done
-uv run --frozen python -m motionscribe.eval.reconstruction "${args[@]}" --data ../data/bandai --out results/reconstruction.json
+uv run --frozen python -m motionscribe.eval.reconstruction "${args[@]}" --data "$DATA" --out results/reconstruction.json
+ablation=(); [ -f results/codebook_ablation.json ] && ablation=(--ablation results/codebook_ablation.json)
+uv run --frozen python -m motionscribe.eval.reconstruction_tables results/reconstruction.json "${ablation[@]}" \
+  --out ../docs/results/reconstruction.md
