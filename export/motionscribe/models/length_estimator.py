@@ -19,7 +19,7 @@ class LengthConfig:
 
     @classmethod
     def from_dict(cls, raw: dict) -> "LengthConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_")})
+        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
 
     @classmethod
     def load(cls, path: str | Path) -> "LengthConfig":

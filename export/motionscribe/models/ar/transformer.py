@@ -40,7 +40,7 @@ class ARConfig:
 
     @classmethod
     def from_dict(cls, raw: dict) -> "ARConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_")})
+        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
 
     @classmethod
     def load(cls, path: str | Path) -> "ARConfig":

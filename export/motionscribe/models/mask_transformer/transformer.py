@@ -37,7 +37,7 @@ class MaskedConfig:
 
     @classmethod
     def from_dict(cls, raw: dict) -> "MaskedConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_")})
+        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
 
     @classmethod
     def load(cls, path: str | Path) -> "MaskedConfig":
