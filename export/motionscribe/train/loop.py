@@ -1,0 +1,193 @@
+"""The step loop shared by the generator trainings (ar.py, masked.py, length.py): command line, AdamW,
+warm-up + cosine schedule, tqdm progress, validation log, checkpoints, time budget and resume.
+
+A trainer hands `run` a task object with
+    model                     the (unwrapped) network
+    sample(rng) -> [batch]    one step's micro-batches: dicts of tensors on the device, each with "count"
+                              (how many targets it scores); a step is split into micro-batches of similar
+                              sequence length so short sequences are not padded to the longest of the step
+    loss(model, batch)        {"loss": summed over the batch's targets, "correct": how many argmax hits}
+    validate(model) -> dict   metrics on the validation split (called in eval mode, without gradients)
+The step's loss is the sum over its micro-batches divided by their total count, so splitting a step
+changes nothing but the padding.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import time
+from contextlib import nullcontext
+from pathlib import Path
+
+import torch
+import torch.distributed as dist
+from tqdm import tqdm
+
+from . import textcache, tokens
+from .runtime import Checkpointer, Runtime, load_config, seed_everything, setup, unwrap
+from .vq import EXPORT_DIR, REPO_DIR, learning_rate
+
+DEFAULTS = {
+    "steps": 3000, "batch": 64, "lr": 3e-4, "weight_decay": 0.01, "warmup": 200, "rewarm": 100,
+    "final_lr_fraction": 0.1, "grad_clip": 1.0, "seed": 0, "val_every": 250, "checkpoint_every_s": 300,
+    "length_buckets": 1,
+}
+
+
+def parser(doc: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=doc.split("\n")[0])
+    p.add_argument("--config", required=True)
+    p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))
+    p.add_argument("--tokenizer", default=None,
+                   help="tokenizer checkpoint path or run name under --checkpoints (default: the config's "
+                        "train.tokenizer)")
+    p.add_argument("--name", help="run name (default: the config's name)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config overrides")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--device", default=None, help="cpu | cuda | cuda:N (default: cuda when present)")
+    p.add_argument("--ddp", action="store_true", help="join the torchrun process group")
+    p.add_argument("--max-minutes", type=float, default=None, help="stop (with a checkpoint) after this long")
+    p.add_argument("--runs", default=str(REPO_DIR / "runs"), help="full checkpoints and logs (git-ignored)")
+    p.add_argument("--checkpoints", default=str(EXPORT_DIR / "checkpoints"),
+                   help="small committed checkpoints (and where tokenizer run names are looked up)")
+    return p
+
+
+def start(argv, doc: str, defaults: dict):
+    """Parse the command line, read the config (train block over `defaults`), set up device and seeds.
+    Returns (args, config, rt, name)."""
+    args = parser(doc).parse_args(argv)
+    config = load_config(args.config, args.set)
+    config["train"] = {**defaults, **config.get("train", {})}
+    if args.tokenizer:
+        config["train"]["tokenizer"] = args.tokenizer
+    rt = setup(args.ddp, args.threads, args.device)
+    seed_everything(config["train"]["seed"] + rt.rank)
+    return args, config, rt, args.name or config["name"]
+
+
+def load_inputs(args, config: dict, rt: Runtime, splits=("train", "val")):
+    """Token sets of the config's tokenizer and the text caches of `splits`; records what they came from
+    in config["train"]["inputs"] (so a resume can tell when the tokens changed). Returns (meta, sets, texts)."""
+    meta, sets = main_first(rt, lambda: tokens.load(args.data, config["train"]["tokenizer"], args.checkpoints,
+                                                     splits, device=rt.device))
+    texts = main_first(rt, lambda: {split: textcache.ensure(args.data, split) for split in splits})
+    config["train"]["inputs"] = {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"],
+                      "tokenizer_step": meta["step"], "text_encoder": texts[splits[0]].meta["encoder"]}
+    return meta, sets, texts
+
+
+def main_first(rt: Runtime, build):
+    """Run `build` on rank 0 first (it may write caches), then on the other ranks (which then only read)."""
+    result = build() if rt.is_main else None
+    if rt.distributed:
+        dist.barrier()
+    return build() if not rt.is_main else result
+
+
+def optimizer_for(model: torch.nn.Module, train: dict) -> torch.optim.AdamW:
+    """AdamW with weight decay on matrices and embeddings only (not on biases and LayerNorm gains)."""
+    params = [p for p in model.parameters() if p.requires_grad]
+    groups = [{"params": [p for p in params if p.dim() >= 2], "weight_decay": train["weight_decay"]},
+              {"params": [p for p in params if p.dim() < 2], "weight_decay": 0.0}]
+    return torch.optim.AdamW(groups, lr=train["lr"], betas=(0.9, 0.99))
+
+
+def length_buckets(order_by: list[int], buckets: int) -> list[list[int]]:
+    """Positions 0..n-1 sorted by `order_by` and cut into `buckets` near-equal runs (empty ones dropped)."""
+    order = sorted(range(len(order_by)), key=lambda i: order_by[i])
+    size = -(-len(order) // max(1, buckets))
+    return [order[s:s + size] for s in range(0, len(order), size)]
+
+
+def check_same_data(small_dir: Path, config: dict) -> None:
+    """A run resumed on other tokens (the tokenizer was retrained) would silently learn garbage."""
+    latest = small_dir / "latest.pt"
+    if not latest.exists():
+        return
+    stored = torch.load(latest, map_location="cpu", weights_only=False)["config"]["train"].get("inputs", {})
+    now = config["train"].get("inputs", {})
+    for key in ("tokenizer_sha256",):
+        if stored.get(key) and now.get(key) and stored[key] != now[key]:
+            raise SystemExit(f"{latest} was trained on tokens of another tokenizer checkpoint ({key} "
+                             f"{stored[key][:12]} != {now[key][:12]}); use another --name or remove that run")
+
+
+def _step(model, task, micro: list[dict], rt: Runtime) -> dict:
+    total = sum(int(b["count"]) for b in micro)
+    loss_sum, correct = 0.0, 0
+    for i, batch in enumerate(micro):
+        last = i == len(micro) - 1
+        sync = nullcontext() if (last or not rt.distributed) else model.no_sync()
+        with sync:
+            out = task.loss(model, batch)
+            (out["loss"] / max(1, total)).backward()
+        loss_sum += out["loss"].item()
+        correct += int(out["correct"])
+    return {"loss": loss_sum / max(1, total), "accuracy": correct / max(1, total)}
+
+
+def _time_up(max_minutes: float | None, t0: float, rt: Runtime) -> bool:
+    """Rank 0's clock decides for every rank, so no rank stops a step before the others (and hangs them)."""
+    if not max_minutes:
+        return False
+    up = torch.tensor([float((time.monotonic() - t0) / 60 >= max_minutes)], device=rt.device)
+    if rt.distributed:
+        dist.broadcast(up, 0)
+    return bool(up.item())
+
+
+def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | None = None) -> Path | None:
+    """Train task.model to config["train"]["steps"]; returns the final checkpoint path (None when the
+    time budget ran out first, or on ranks other than 0)."""
+    train = config["train"]
+    model = rt.wrap(task.model)
+    optimizer = optimizer_for(model, train)
+    ckpt = Checkpointer(Path(args.runs) / name, Path(args.checkpoints) / name, train["checkpoint_every_s"])
+    check_same_data(ckpt.small_dir, config)
+    start, full_state = ckpt.resume(model, optimizer)
+    warm_from = 0 if (start == 0 or full_state) else start
+    if rt.is_main:
+        print(f"[{name}] params={unwrap(model).parameter_count():,} device={rt.device} world={rt.world_size} "
+              f"start_step={start} {task.describe()}")
+
+    rng = random.Random(train["seed"] * 1000 + rt.rank + start)
+    log_path = Path(args.runs) / name / "log.jsonl"
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    bar = tqdm(range(start, train["steps"]), initial=start, total=train["steps"], disable=not rt.is_main,
+               desc=name, dynamic_ncols=True, mininterval=5)
+    model.train()
+    for step in bar:
+        for group in optimizer.param_groups:
+            group["lr"] = learning_rate(step, train, warm_from)
+        optimizer.zero_grad(set_to_none=True)
+        stats = _step(model, task, task.sample(rng), rt)
+        torch.nn.utils.clip_grad_norm_(model.parameters(), train["grad_clip"])
+        optimizer.step()
+        if step % 10 == 0 and rt.is_main:
+            bar.set_postfix(loss=f"{stats['loss']:.4f}", acc=f"{stats['accuracy']:.3f}")
+        if rt.is_main and ((step + 1) % train["val_every"] == 0 or step + 1 == train["steps"]):
+            model.eval()
+            with torch.no_grad():
+                val = task.validate(unwrap(model))
+            model.train()
+            record = {"step": step + 1, "loss": stats["loss"], "accuracy": stats["accuracy"],
+                      "lr": optimizer.param_groups[0]["lr"], "minutes": (time.monotonic() - t0) / 60, **val}
+            with log_path.open("a") as f:
+                f.write(json.dumps(record) + "\n")
+            bar.write(json.dumps(record))
+        if rt.is_main and ckpt.due():
+            ckpt.save(model, optimizer, step + 1, config)
+        if _time_up(args.max_minutes, t0, rt) and step + 1 < train["steps"]:
+            if rt.is_main:
+                ckpt.save(model, optimizer, step + 1, config)
+                bar.write(f"[{name}] time budget reached at step {step + 1}; resume by running the same command")
+            return None
+    if not rt.is_main:
+        return None
+    ckpt.save(model, optimizer, train["steps"], config)
+    path = ckpt.save_final(model, train["steps"], config, final_extra)
+    print(f"[{name}] done: {path}")
+    return path
