@@ -1,7 +1,10 @@
 // The engine: one model bundle, loaded from its manifest, turned into text -> COCO-18 motion.
 import { loadManifest, type GeneratorSpec, type Manifest } from '../contracts/manifest';
+import { JOINT_NAMES } from '../contracts/skeleton';
 import { AUTOREGRESSIVE_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
+import { NO_GENERATOR_MESSAGE } from './messages';
+import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
 import { mulberry32, type SamplingOptions } from './sampling';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
 import { TextEncoderModel, TextInputError } from './text';
@@ -47,6 +50,35 @@ export interface GenerateResult {
   timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
 }
 
+export interface ReconstructRequest {
+  /** Flat [T, 18, 2] in motion units, every joint present. */
+  frames: Float32Array;
+  /** Frame rate of `frames`; must be the bundle's. */
+  fps: number;
+  /** Tokenizer id. */
+  tokenizer: string;
+}
+
+export interface ReconstructResult {
+  /** The frames compared: the input's first floor(T / downsample) * downsample, flat [frameCount, 18, 2]. */
+  original: Float32Array;
+  /** The tokenizer's decoding of `tokens`, flat [frameCount, 18, 2]. */
+  motion: Float32Array;
+  frameCount: number;
+  /** Input frames left out to make the length a multiple of the tokenizer's downsample. */
+  droppedFrames: number;
+  fps: number;
+  /** Flat [timeSteps, columns] codes. */
+  tokens: Int32Array;
+  columns: number;
+  tokenizer: string;
+  /** Mean per-joint position error in motion units (the bundle's normalisation unit). */
+  mpjpe: number;
+  /** The same in pixels of a 512-pixel frame (reconstruct.ts, PIXELS_PER_UNIT). */
+  mpjpePx: number;
+  timings: { encode_ms: number; decode_ms: number; total_ms: number };
+}
+
 export class GenerateRequestError extends Error {
   constructor(message: string) {
     super(message);
@@ -82,7 +114,9 @@ export class Engine {
     const textBytes = await loader.read(loader.resolve(manifestLocation, manifest.text_encoder.onnx.file));
     const text = await TextEncoderModel.create(manifest, folder, textBytes);
     const engine = new Engine(manifest, manifestLocation, loader, text, onProgress);
-    await engine.generator(manifest.generators[0].id);
+    // A bundle of tokenizers only (no generator yet) still reconstructs motions.
+    if (manifest.generators.length > 0) await engine.generator(manifest.generators[0].id);
+    else await engine.tokenizer(manifest.tokenizers[0].id);
     return engine;
   }
 
@@ -111,6 +145,7 @@ export class Engine {
   }
 
   generatorSpec(id?: string): GeneratorSpec {
+    if (this.manifest.generators.length === 0) throw new GenerateRequestError(NO_GENERATOR_MESSAGE);
     const spec = id === undefined ? this.manifest.generators[0] : this.manifest.generators.find((g) => g.id === id);
     if (!spec) {
       throw new GenerateRequestError(`This bundle has no generator "${id}" (it has ${this.manifest.generators.map((g) => g.id).join(', ')})`);
@@ -165,6 +200,33 @@ export class Engine {
     if (!(opts.guidance >= 0)) bad(`Guidance must be 0 or more, got ${opts.guidance}`);
     if (!Number.isInteger(opts.steps) || opts.steps < 1) bad(`Steps must be a whole number, 1 or more, got ${opts.steps}`);
     return opts;
+  }
+
+  /** Encodes a motion with one tokenizer, decodes the codes, and measures the error against the input. */
+  async reconstruct(req: ReconstructRequest): Promise<ReconstructResult> {
+    const start = now();
+    const fps = this.manifest.motion.fps;
+    if (!(Math.abs(req.fps - fps) < 1e-6)) {
+      throw new GenerateRequestError(`The motion is at ${req.fps} fps; this bundle's tokenizers work at ${fps} fps. Resample it first.`);
+    }
+    const missing = firstMissingJoint(req.frames);
+    if (missing) {
+      throw new GenerateRequestError(`Frame ${missing[0] + 1}, joint ${JOINT_NAMES[missing[1]]} has no position; the tokenizer needs every joint in every frame`);
+    }
+    const tokenizer = await this.tokenizer(req.tokenizer);
+    const { downsample, columns } = tokenizer.spec;
+    const original = trimFrames(req.frames, downsample);
+    const tokens = await tokenizer.encode(original);
+    const encoded = now();
+    const motion = await tokenizer.decode(tokens);
+    const end = now();
+    const error = mpjpe(original, motion);
+    const frameCount = original.length / 36;
+    return {
+      original, motion, frameCount, droppedFrames: req.frames.length / 36 - frameCount, fps, tokens, columns,
+      tokenizer: req.tokenizer, mpjpe: error, mpjpePx: unitsToPixels(error),
+      timings: { encode_ms: encoded - start, decode_ms: end - encoded, total_ms: end - start },
+    };
   }
 
   async generate(req: GenerateRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {

@@ -3,6 +3,7 @@
 import { AutoTokenizer, env, type PreTrainedTokenizer } from '@huggingface/transformers';
 import type { Manifest } from '../contracts/manifest';
 import { createSession, finiteFloats, int64Tensor, type ort } from './session';
+import { tokenizerFolder } from './tokenizerFolder';
 
 export class TextInputError extends Error {
   constructor(message: string) {
@@ -97,8 +98,9 @@ export class TextEncoderModel {
 
   static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array): Promise<TextEncoderModel> {
     const spec = manifest.text_encoder;
+    const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
-      loadTextTokenizer(bundleFolder, spec.tokenizer_dir),
+      loadTextTokenizer(folder.root, folder.name),
       createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);

@@ -1,6 +1,8 @@
 // The app's handle on engine.worker.ts: one promise per request, progress through a callback.
 import type { Manifest } from '../contracts/manifest';
-import type { GenerateProgress, GenerateRequest, GenerateResult, LoadProgress } from '../engine/engine';
+import type {
+  GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+} from '../engine/engine';
 import type { WorkerError, WorkerRequest, WorkerResponse } from './protocol';
 
 export class EngineError extends Error {
@@ -56,6 +58,12 @@ export class EngineClient {
   async generate(request: GenerateRequest, onProgress?: (p: GenerateProgress) => void): Promise<GenerateResult> {
     const msg = await this.send({ type: 'generate', id: this.nextId++, request }, onProgress as Pending['onProgress']);
     if (msg.type !== 'generated') throw new Error(`Unexpected reply ${msg.type}`);
+    return msg.result;
+  }
+
+  async reconstruct(request: ReconstructRequest): Promise<ReconstructResult> {
+    const msg = await this.send({ type: 'reconstruct', id: this.nextId++, request });
+    if (msg.type !== 'reconstructed') throw new Error(`Unexpected reply ${msg.type}`);
     return msg.result;
   }
 

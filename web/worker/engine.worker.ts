@@ -35,6 +35,13 @@ async function handle(msg: WorkerRequest): Promise<void> {
     return;
   }
   if (!engine) throw new GenerateRequestError('No model bundle is loaded');
+  if (msg.type === 'reconstruct') {
+    const result = await engine.reconstruct(msg.request);
+    // `original` may share the request's buffer (no trimming needed): transfer each buffer once.
+    const buffers = new Set([result.original.buffer, result.motion.buffer, result.tokens.buffer] as ArrayBuffer[]);
+    post({ type: 'reconstructed', id: msg.id, result }, [...buffers]);
+    return;
+  }
   const result = await engine.generate(msg.request, progress);
   post({ type: 'generated', id: msg.id, result }, [result.frames.buffer as ArrayBuffer, result.tokens.buffer as ArrayBuffer]);
 }

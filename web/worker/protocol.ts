@@ -1,11 +1,14 @@
 // Messages between the app and engine.worker.ts. Every request carries an id; the worker answers it with
-// any number of `progress` messages, then exactly one `loaded`, `generated` or `error`.
+// any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed` or `error`.
 import type { Manifest } from '../contracts/manifest';
-import type { GenerateProgress, GenerateRequest, GenerateResult, LoadProgress } from '../engine/engine';
+import type {
+  GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+} from '../engine/engine';
 
 export type WorkerRequest =
   | { type: 'load'; id: number; manifestUrl: string }
-  | { type: 'generate'; id: number; request: GenerateRequest };
+  | { type: 'generate'; id: number; request: GenerateRequest }
+  | { type: 'reconstruct'; id: number; request: ReconstructRequest };
 
 /** What went wrong, so the UI can word it: a bad bundle, a missing file, the user's text, their settings, or the runtime. */
 export type ErrorKind = 'manifest' | 'file' | 'model' | 'text' | 'request' | 'runtime';
@@ -16,4 +19,5 @@ export type WorkerResponse =
   | { type: 'progress'; id: number; progress: LoadProgress | GenerateProgress }
   | { type: 'loaded'; id: number; manifest: Manifest; threads: number }
   | { type: 'generated'; id: number; result: GenerateResult }
+  | { type: 'reconstructed'; id: number; result: ReconstructResult }
   | { type: 'error'; id: number; error: WorkerError };

@@ -43,6 +43,16 @@ def load_tokenizer(path: str | Path) -> MotionVQ:
     return tokenizer_from_state(torch.load(path, map_location="cpu", weights_only=False))
 
 
+def trim_to_downsample(motion: np.ndarray) -> np.ndarray:
+    """The first floor(T / 4) * 4 frames: clips are trimmed, not padded, so every frame is compared."""
+    return motion[: len(motion) // DOWNSAMPLE * DOWNSAMPLE]
+
+
+def joint_errors(recon: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """[T, 18] Euclidean (x, y) distances in motion units; MPJPE is their mean (times PIXELS_PER_UNIT in px)."""
+    return np.linalg.norm(recon - motion, axis=-1)
+
+
 @torch.no_grad()
 def reconstruct(model: MotionVQ, motion: np.ndarray) -> np.ndarray:
     x = torch.from_numpy(motion[None])
@@ -69,7 +79,7 @@ def evaluate(tokenizers: dict[str, MotionVQ], ds: MotionDataset, repeats: int = 
              seed: int = 0, own_extractor_only: bool = False) -> dict:
     """own_extractor_only: FID/Diversity of each reconstruction with its own encoder only (for ablations)."""
     motions = [ds.motion(i) for i in range(len(ds))]
-    motions = [m[: len(m) // DOWNSAMPLE * DOWNSAMPLE] for m in motions if len(m) >= 4 * DOWNSAMPLE]
+    motions = [trim_to_downsample(m) for m in motions if len(m) >= 4 * DOWNSAMPLE]
     real_windows = split_windows(motions)
     rows: dict[str, dict] = {}
     recon_windows: dict[str, np.ndarray] = {"ground truth": real_windows}
@@ -78,7 +88,7 @@ def evaluate(tokenizers: dict[str, MotionVQ], ds: MotionDataset, repeats: int = 
         recons = []
         for m in motions:
             r = reconstruct(model, m)
-            d = np.linalg.norm(r - m, axis=-1)  # [T, 18]
+            d = joint_errors(r, m)  # [T, 18]
             errors += d.sum()
             per_joint += d.sum(0)
             frames += len(m)
