@@ -1,5 +1,6 @@
 // MotionScribe: text in, an animated COCO-18 skeleton out, all in the browser.
 import { useEffect, useState } from 'react';
+import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
 import { clipMotion, loadClips, type Clip } from './clips';
@@ -7,6 +8,7 @@ import { describeError } from './errors';
 import { makeMotion, type Motion } from './motion';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
+import { ReconstructPanel } from './ReconstructPanel';
 import { defaultsFor, toRequest, type FormValues } from './settings';
 import { StatusLine, type Status } from './StatusLine';
 import { useEngine } from './useEngine';
@@ -31,9 +33,13 @@ export function App() {
     if (bundle.state === 'loading') setStatus({ kind: 'busy', message: bundle.message });
     else if (bundle.state === 'failed') setStatus({ kind: 'error', message: bundle.message });
     else {
-      const first = bundle.manifest.generators[0];
-      setValues((v) => (v.generator ? v : { ...v, generator: first.id, ...defaultsFor(first) }));
-      setStatus({ kind: 'idle', message: 'Ready. Describe a motion and press Generate.' });
+      const first = bundle.manifest.generators.at(0);
+      if (first) {
+        setValues((v) => (v.generator ? v : { ...v, generator: first.id, ...defaultsFor(first) }));
+        setStatus({ kind: 'idle', message: 'Ready. Describe a motion and press Generate.' });
+      } else {
+        setStatus({ kind: 'idle', message: 'Ready. This bundle has tokenizers only: reconstruct a motion below.' });
+      }
     }
   }, [bundle]);
 
@@ -45,6 +51,7 @@ export function App() {
   const spec = manifest?.generators.find((g) => g.id === values.generator);
   const tokenizer = manifest?.tokenizers.find((t) => t.id === spec?.tokenizer);
   const maxSeconds = manifest && spec && tokenizer ? (spec.max_tokens * tokenizer.downsample) / manifest.motion.fps : 10;
+  const noGenerator = manifest !== null && manifest.generators.length === 0;
 
   async function generate() {
     if (!client || !manifest || !spec) return;
@@ -92,7 +99,8 @@ export function App() {
         onChange={setValues}
         generators={manifest?.generators ?? []}
         maxSeconds={maxSeconds}
-        canGenerate={manifest !== null && client !== null}
+        canGenerate={manifest !== null && client !== null && !noGenerator}
+        unavailable={noGenerator ? NO_GENERATOR_MESSAGE : undefined}
         busy={busy}
         onGenerate={generate}
       />
@@ -108,6 +116,7 @@ export function App() {
           <Player motion={clipView} title="Dataset clip" caption={clip.caption} testId="clip-player" />
         )}
       </section>
+      <ReconstructPanel client={client} manifest={manifest} clips={clips} />
     </main>
   );
 }

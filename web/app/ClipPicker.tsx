@@ -1,11 +1,13 @@
-// Choose a real dataset clip to play beside the generated motion.
+// Choose a real dataset clip (to play beside the generated motion, or to reconstruct).
 import type { Clip } from './clips';
 
-export function ClipPicker({ clips, selected, onSelect }: { clips: Clip[]; selected: string; onSelect: (id: string) => void }) {
+export function ClipPicker({ clips, selected, onSelect, label = 'Dataset clip to compare' }: {
+  clips: Clip[]; selected: string; onSelect: (id: string) => void; label?: string;
+}) {
   if (clips.length === 0) return null;
   return (
     <label className="field wide">
-      <span>Dataset clip to compare</span>
+      <span>{label}</span>
       <select value={selected} onChange={(e) => onSelect(e.target.value)}>
         <option value="">(none)</option>
         {clips.map((c) => (

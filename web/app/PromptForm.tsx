@@ -9,6 +9,8 @@ export interface PromptFormProps {
   generators: GeneratorSpec[];
   maxSeconds: number;
   canGenerate: boolean;
+  /** Why Generate is off, when the reason is the bundle's (shown beside the button). */
+  unavailable?: string;
   busy: boolean;
   onGenerate: () => void;
 }
@@ -25,7 +27,7 @@ function NumberField({ label, value, onChange, min, max, step, disabled }: {
   );
 }
 
-export function PromptForm({ values, onChange, generators, maxSeconds, canGenerate, busy, onGenerate }: PromptFormProps) {
+export function PromptForm({ values, onChange, generators, maxSeconds, canGenerate, unavailable, busy, onGenerate }: PromptFormProps) {
   const spec = generators.find((g) => g.id === values.generator);
   const set = <K extends keyof FormValues>(key: K, value: FormValues[K]) => onChange({ ...values, [key]: value });
   const submit = (e: FormEvent) => {
@@ -34,7 +36,9 @@ export function PromptForm({ values, onChange, generators, maxSeconds, canGenera
   };
   const auto = values.duration === 'auto' && spec !== undefined && supportsAuto(spec);
   return (
-    <form className="prompt-form" onSubmit={submit}>
+    // noValidate: the browser's step check refused valid settings (top-p 0.95 is off the 0.01 + 0.05k grid) without
+    // a visible message; the engine checks every setting and says what is wrong.
+    <form className="prompt-form" onSubmit={submit} noValidate>
       <label className="field wide">
         <span>Describe a motion</span>
         <textarea
@@ -93,7 +97,10 @@ export function PromptForm({ values, onChange, generators, maxSeconds, canGenera
             onChange={(v) => set('steps', v)} />
         </div>
       </details>
-      <button type="submit" className="primary" disabled={!canGenerate || busy}>{busy ? 'Generating…' : 'Generate'}</button>
+      <div className="row">
+        <button type="submit" className="primary" disabled={!canGenerate || busy}>{busy ? 'Generating…' : 'Generate'}</button>
+        {unavailable && <p className="unavailable" role="note" data-testid="no-generator">{unavailable}</p>}
+      </div>
     </form>
   );
 }

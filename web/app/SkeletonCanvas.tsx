@@ -1,7 +1,7 @@
 // A canvas showing one frame of a motion, fitted so the whole motion (all frames) stays in view.
 import { useEffect, useMemo, useRef } from 'react';
 import { drawFrame } from './drawSkeleton';
-import { fitTransform, motionBounds } from './fit';
+import { fitTransform, motionBounds, type Bounds } from './fit';
 import type { Motion } from './motion';
 
 export interface SkeletonCanvasProps {
@@ -10,16 +10,18 @@ export interface SkeletonCanvasProps {
   /** CSS pixels (square). */
   size: number;
   label: string;
+  /** Fit these bounds instead of the motion's own (side-by-side views share one, so offsets show). */
+  bounds?: Bounds | null;
 }
 
-export function SkeletonCanvas({ motion, frame, size, label }: SkeletonCanvasProps) {
+export function SkeletonCanvas({ motion, frame, size, label, bounds: fixedBounds }: SkeletonCanvasProps) {
   const ref = useRef<HTMLCanvasElement>(null);
   const dpr = typeof window === 'undefined' ? 1 : Math.min(2, window.devicePixelRatio || 1);
   const pixels = Math.round(size * dpr);
   const transform = useMemo(() => {
-    const bounds = motion && motionBounds(motion);
-    return bounds ? fitTransform(bounds, pixels, pixels, motion.yAxis === 'up') : null;
-  }, [motion, pixels]);
+    const bounds = fixedBounds ?? (motion && motionBounds(motion));
+    return bounds && motion ? fitTransform(bounds, pixels, pixels, motion.yAxis === 'up') : null;
+  }, [motion, pixels, fixedBounds]);
 
   useEffect(() => {
     const ctx = ref.current?.getContext('2d');
