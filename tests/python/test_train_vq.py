@@ -68,3 +68,13 @@ def test_config_overrides_parse_json_values(tmp_path):
     path.write_text(json.dumps({"name": "x", "train": {"steps": 5}}))
     config = load_config(path, ["train.steps=7", "train.lr=0.001", "name=y"])
     assert config["train"]["steps"] == 7 and config["train"]["lr"] == 0.001 and config["name"] == "y"
+
+
+def test_a_finished_run_resumes_from_its_final_checkpoint_alone(tmp_path):
+    """A finished run commits only final.pt; extending its schedule later carries on from there."""
+    _synthetic_dataset(tmp_path / "ds")
+    _run(tmp_path, 10)
+    (tmp_path / "runs" / "vq_conv2d_tiny" / "full.pt").unlink()
+    (tmp_path / "ckpt" / "vq_conv2d_tiny" / "latest.pt").unlink()
+    _run(tmp_path, 15)
+    assert torch.load(tmp_path / "ckpt" / "vq_conv2d_tiny" / "final.pt", weights_only=False)["step"] == 15

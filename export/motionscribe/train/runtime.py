@@ -105,6 +105,7 @@ class Checkpointer:
     full  (runs/<name>/full.pt, git-ignored): model + optimizer + RNG, to resume on the same machine.
     small (<small_dir>/latest.pt, committed): model weights and step only, so a run can resume on a
           fresh machine in a later session; the optimizer moments are rebuilt (a short warm-up covers it).
+    final (<small_dir>/final.pt, committed): the finished weights; a finished run keeps only this one.
     """
 
     def __init__(self, run_dir: Path, small_dir: Path, every_s: float = 300.0):
@@ -139,10 +140,12 @@ class Checkpointer:
             np.random.set_state(state["rng"]["numpy"])
             random.setstate(state["rng"]["python"])
             return int(state["step"]), True
-        if small.exists():
-            state = torch.load(small, map_location="cpu", weights_only=False)
-            unwrap(model).load_state_dict(state["model"])
-            return int(state["step"]), False
+        # A finished run commits final.pt only (latest.pt is deleted to keep the repo small): resume from it too.
+        for path in (small, self.small_dir / "final.pt"):
+            if path.exists():
+                state = torch.load(path, map_location="cpu", weights_only=False)
+                unwrap(model).load_state_dict(state["model"])
+                return int(state["step"]), False
         return 0, False
 
 
