@@ -17,13 +17,12 @@ def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(squared, 0.0))
 
 
-def r_precision(motion: np.ndarray, text: np.ndarray, batch_size: int = 32, top_k: int = 3) -> tuple[np.ndarray, float]:
-    """Top-1..top_k retrieval accuracy and MM-Dist.
+def retrieval_ranks(motion: np.ndarray, text: np.ndarray, batch_size: int = 32) -> np.ndarray:
+    """Per pair, the rank (0 = nearest) of its own text among the texts of its batch of batch_size.
 
-    Pairs (motion[i], text[i]) are cut into consecutive batches of batch_size (a last partial batch is
-    dropped, as in T2M); within a batch each motion ranks the batch's texts by distance and scores a hit at
-    k if its own text is among the k nearest. Ties rank the own text last, so identical features cannot
-    score. Returns (accuracy[k-1] for k = 1..top_k, MM-Dist = mean distance of the true pairs).
+    Pairs (motion[i], text[i]) are cut into consecutive batches (a last partial batch gets rank -1: it is
+    dropped, as in T2M); within a batch each motion ranks the batch's texts by distance. Ties rank the own
+    text last, so identical features cannot score.
     """
     motion = np.asarray(motion, np.float64)
     text = np.asarray(text, np.float64)
@@ -32,16 +31,26 @@ def r_precision(motion: np.ndarray, text: np.ndarray, batch_size: int = 32, top_
     batches = len(motion) // batch_size
     if batches == 0:
         raise ValueError(f"need at least {batch_size} pairs, got {len(motion)}")
-    hits = np.zeros(top_k)
+    ranks = np.full(len(motion), -1, np.int64)
     for b in range(batches):
         rows = slice(b * batch_size, (b + 1) * batch_size)
         distances = pairwise_distances(motion[rows], text[rows])
         own = np.diag(distances)
         # Rank of the own text = how many other texts are at least as close.
-        closer = (distances <= own[:, None]).sum(1) - 1
-        hits += [(closer < k).sum() for k in range(1, top_k + 1)]
-    used = batches * batch_size
-    return hits / used, float(np.linalg.norm(motion[:used] - text[:used], axis=1).mean())
+        ranks[rows] = (distances <= own[:, None]).sum(1) - 1
+    return ranks
+
+
+def r_precision(motion: np.ndarray, text: np.ndarray, batch_size: int = 32, top_k: int = 3) -> tuple[np.ndarray, float]:
+    """Top-1..top_k retrieval accuracy and MM-Dist over the pairs of full batches (retrieval_ranks): a hit
+    at k when the own text is among the k nearest of its batch. Returns (accuracy[k-1] for k = 1..top_k,
+    MM-Dist = mean distance of the true pairs)."""
+    ranks = retrieval_ranks(motion, text, batch_size)
+    used = ranks >= 0
+    hits = np.array([(ranks[used] < k).sum() for k in range(1, top_k + 1)], np.float64)
+    motion = np.asarray(motion, np.float64)[used]
+    text = np.asarray(text, np.float64)[used]
+    return hits / used.sum(), float(np.linalg.norm(motion - text, axis=1).mean())
 
 
 def mm_dist(motion: np.ndarray, text: np.ndarray) -> float:

@@ -109,12 +109,15 @@ def evaluate_row(test: EvalSet, evaluator: FeatureEvaluator, config: ProtocolCon
                  transform: Callable[[np.ndarray], np.ndarray] | None = None,
                  shuffle_captions: bool = False,
                  multimodality: bool | None = None,
-                 cache: FeatureCache | None = None) -> dict:
+                 cache: FeatureCache | None = None,
+                 groups: Sequence[str] | None = None) -> dict:
     """All metrics for one row, `config.repeats` times.
 
     generate=None scores the real test motions (the ground truth), optionally passed through
     `transform` (a sanity row). shuffle_captions scores each motion against another motion's caption.
-    MultiModality needs a generator (default: on when there is one).
+    MultiModality needs a generator (default: on when there is one). groups (one label per test motion,
+    e.g. its content) adds "by_group": R-precision top-1..top_k over each group's pairs (those in full
+    batches of the same batched ranking) and how many pairs that was per repeat.
     """
     cache = cache or FeatureCache(test, evaluator)
     multimodality = generate is not None if multimodality is None else multimodality
@@ -125,6 +128,7 @@ def evaluate_row(test: EvalSet, evaluator: FeatureEvaluator, config: ProtocolCon
     if generate is None:  # real motions do not change between repeats: encode them once
         real_rows = cache.real if transform is None else evaluator.encode_motions([transform(m) for m in test.motions])
     row = _Row()
+    by_group: dict[str, _Row] = {}
     for repeat in range(config.repeats):
         rng = _streams(config, repeat)
         order = rng["order"].permutation(len(test.motions))
@@ -139,6 +143,16 @@ def evaluate_row(test: EvalSet, evaluator: FeatureEvaluator, config: ProtocolCon
         accuracy, distance = metrics.r_precision(features, text, config.batch_size, config.top_k)
         for k in range(config.top_k):
             row.add(f"r_precision_top{k + 1}", accuracy[k])
+        if groups is not None:
+            ranks = metrics.retrieval_ranks(features, text, config.batch_size)
+            labels = np.asarray(groups, dtype=object)[order]
+            for label in dict.fromkeys(groups):
+                mine = ranks[(labels == label) & (ranks >= 0)]
+                if len(mine):
+                    group = by_group.setdefault(label, _Row())
+                    group.add("pairs", len(mine))
+                    for k in range(config.top_k):
+                        group.add(f"r_precision_top{k + 1}", float((mine < k + 1).mean()))
         row.add("mm_dist", distance)
         row.add("fid", metrics.fid(features, cache.real))
         row.add("diversity", metrics.diversity(features, config.diversity_pairs, rng["diversity"]))
@@ -151,7 +165,10 @@ def evaluate_row(test: EvalSet, evaluator: FeatureEvaluator, config: ProtocolCon
             mm_features = evaluator.encode_motions(generate(repeated, repeated_lengths, rng["generate"]))
             mm_features = mm_features.reshape(len(chosen), config.mm_generations, -1)
             row.add("multimodality", metrics.multimodality(mm_features, config.mm_pairs, mm_rng))
-    return row.summary()
+    summary = row.summary()
+    if groups is not None:
+        summary["by_group"] = {label: by_group[label].summary() for label in sorted(by_group)}
+    return summary
 
 
 def code_version() -> str:
