@@ -1,0 +1,452 @@
+"""Generation evaluation of the text-to-motion generators, one command:
+
+    cd export && uv run python -m motionscribe.eval.generation --out results/generation.json
+        # -> results/generation.json and docs/results/generation.md (motionscribe.eval.generation_tables)
+    uv run python -m motionscribe.eval.generation --estimate     # time one batch per row, predict the run
+
+Rows (configs/generation_eval.json): the real test motions; AR over conv1d tokens; AR over conv2d tokens;
+masked over joint2d tokens; the nearest-caption retrieval baseline. Each gets the protocol's metrics
+(R-precision top-1/2/3, FID, MM-Dist, Diversity, MultiModality; motionscribe.eval.protocol) with a
+per-content top-k R-precision breakdown, the measured generation time per sample (batch size and torch
+threads recorded), and the paraphrase generalisation check (motionscribe.eval.paraphrase). The results
+file records the exact sizes run (repeats, MultiModality counts, paraphrase repeats) and every setting.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from ..models import config_path
+from ..sampling import SamplerSettings
+from ..train.runtime import load_config
+from ..train.textcache import TextCache, cache_dir
+from ..train.tokens import MAX_FRAMES, sha256
+from .data import DEFAULT_DATA_DIR, load_split
+from .generators import (ARSampler, MaskedSampler, NearestCaptionRetrieval, TextFeatures, Timer, TokenGenerator,
+                         frames_to_tokens, load_ar, load_length_estimator, load_masked, retrieval_index)
+from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
+from .protocol import (REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, ProtocolConfig, evaluate_row,
+                       results_document, write_results)
+
+EXPORT_DIR = REPO_ROOT / "export"
+DEFAULT_CONFIG = EXPORT_DIR / "configs" / "generation_eval.json"
+DEFAULT_PROTOCOL = EXPORT_DIR / "configs" / "eval_protocol.json"
+DEFAULT_OUT = RESULTS_DIR / "generation.json"
+DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "generation.md"
+TEXT_SPLITS = ("train", "val", "test")
+
+PARAPHRASE_DEFINITION = (
+    "24-way content classification in the evaluator's space: each motion's feature is compared (Euclidean "
+    "distance) with the evaluator text features of one canonical caption per content ('A person <the "
+    "content's first phrase in configs/data_captions.json>.'); top-k accuracy is the share of prompts whose "
+    "intended content is among the k nearest (other contents at the same distance rank first), mean and 95% "
+    "interval over the paraphrase repeats. Generators run with automatic duration (AR: end token; masked: "
+    "length estimator); retrieval returns the whole nearest-caption train motion. Ceiling: the real test "
+    "motions classified against their own content labels; 'paraphrase text': the evaluator's text features "
+    "of the paraphrases themselves, classified the same way.")
+
+
+def resolve(path: str | Path) -> Path:
+    """Config paths are relative to export/."""
+    path = Path(path)
+    return path if path.is_absolute() else EXPORT_DIR / path
+
+
+def relative(path: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)
+
+
+class MissingInput(Exception):
+    pass
+
+
+@dataclass
+class Row:
+    key: str
+    spec: dict
+    generate: Callable | None = None          # protocol.Generator; None for the real motions
+    info: dict = field(default_factory=dict)
+
+    @property
+    def timer(self) -> Timer | None:
+        return getattr(self.generate, "timer", None)
+
+
+# --- building rows ----------------------------------------------------------------------------------------
+
+def _existing(spec: dict, keys: tuple[str, ...]) -> dict[str, Path]:
+    paths = {k: resolve(spec[k]) for k in keys if spec.get(k)}
+    missing = [relative(p) for p in paths.values() if not p.exists()]
+    if missing:
+        raise MissingInput(", ".join(missing))
+    return paths
+
+
+def resolve_tokenizer(ref: str, trained_sha: str | None, key: str, check_sha: bool = True) -> Path:
+    """A tokenizer checkpoint (.pt), or a run folder whose final.pt / latest.pt are the candidates. Where the
+    generator recorded the sha256 of the tokenizer its tokens came from, the candidate with that sha256 wins
+    and none matching is an error (a retrained tokenizer's codes mean something else)."""
+    path = resolve(ref)
+    candidates = [path] if path.suffix == ".pt" else [path / "final.pt", path / "latest.pt"]
+    existing = [c for c in candidates if c.exists()]
+    if not existing:
+        raise MissingInput(" or ".join(relative(c) for c in candidates))
+    if not trained_sha:
+        return existing[0]
+    for candidate in existing:
+        if sha256(candidate) == trained_sha:
+            return candidate
+    if check_sha:
+        raise SystemExit(f"{key}: no tokenizer checkpoint among {', '.join(relative(c) for c in existing)} is the one "
+                         f"the generator was trained on (sha256 {trained_sha[:12]}...); pass "
+                         f"--allow-tokenizer-mismatch to run anyway")
+    return existing[0]
+
+
+def _random_tokenizer(ref: str):
+    from ..models.vq import build_tokenizer
+
+    name = Path(ref).parent.name if Path(ref).suffix == ".pt" else Path(ref).name
+    return build_tokenizer(json.loads(config_path(name).read_text())).eval(), {"step": 0}
+
+
+def _load_tokenizer(path: Path):
+    from .reconstruction import tokenizer_from_state
+
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    return tokenizer_from_state(state), state
+
+
+def _generator_info(spec: dict, paths: dict, state: dict, model, tok_state: dict, settings: SamplerSettings) -> dict:
+    info = {"kind": spec["kind"], "checkpoint": relative(paths.get("checkpoint", Path("random-init"))),
+            "step": int(state.get("step", 0)), "parameters": int(model.parameter_count()),
+            "tokenizer": relative(paths.get("tokenizer", Path("random-init"))),
+            "tokenizer_step": int(tok_state.get("step", 0)), "duration": spec.get("duration", "fixed"),
+            "sampling": asdict(settings)}
+    if spec["kind"] == "autoregressive":
+        info["sampling"].pop("steps")
+        info["step_module"] = spec.get("step", "text_cached")
+    return info
+
+
+def _random_generator(kind: str, name: str):
+    if kind == "autoregressive":
+        from ..models.ar.transformer import ARConfig, ARTransformer
+
+        return ARTransformer(ARConfig.load(config_path(name))).eval(), None
+    from ..models.length_estimator import LengthConfig, LengthEstimator
+    from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
+
+    return (MaskedTransformer(MaskedConfig.load(config_path(name))).eval(),
+            LengthEstimator(LengthConfig.load(config_path("length_estimator"))).eval())
+
+
+def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_size: int,
+              check_sha: bool = True, random_init: bool = False) -> Row:
+    """A row from its config entry. random_init builds the networks from their configs (for --estimate
+    before the checkpoints exist)."""
+    kind = spec["kind"]
+    if kind == "real":
+        return Row(key, spec)
+    if kind == "retrieval":
+        from ..data.dataset import MotionDataset
+
+        split = spec.get("split", "train")
+        index = retrieval_index(MotionDataset(data, split), text)
+        return Row(key, spec, NearestCaptionRetrieval(index, text),
+                   {"kind": kind, "split": split, "captions": len(index.captions),
+                    "items": sum(len(i) for i in index.items)})
+    if kind not in ("autoregressive", "masked"):
+        raise SystemExit(f"{key}: unknown row kind {kind!r}")
+    settings = SamplerSettings.from_defaults(spec.get("sampling", {}))
+    if random_init:
+        paths, state = {}, {}
+        model, lengths = _random_generator(kind, Path(spec["checkpoint"]).parent.name)
+        tokenizer, tok_state = _random_tokenizer(spec["tokenizer"])
+    else:
+        paths = _existing(spec, ("checkpoint",) + (("length_estimator",) if kind == "masked" else ()))
+        model, state = (load_ar if kind == "autoregressive" else load_masked)(paths["checkpoint"])
+        lengths = load_length_estimator(paths["length_estimator"])[0] if kind == "masked" else None
+        trained_sha = state.get("config", {}).get("train", {}).get("inputs", {}).get("tokenizer_sha256")
+        paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_sha, key, check_sha)
+        tokenizer, tok_state = _load_tokenizer(paths["tokenizer"])
+    columns = getattr(model.config, "columns", 1)
+    if tokenizer.columns != columns or tokenizer.config.codebook_size != model.config.codebook_size:
+        raise SystemExit(f"{key}: tokenizer {relative(paths.get('tokenizer', Path(spec['tokenizer'])))} gives "
+                         f"{tokenizer.columns} column(s), K={tokenizer.config.codebook_size}; the generator wants "
+                         f"{columns}, K={model.config.codebook_size}")
+    if kind == "autoregressive":
+        sampler = ARSampler(model, settings, spec.get("step", "text_cached"))
+    else:
+        sampler = MaskedSampler(model, settings, lengths, spec.get("length_mode", "sample"))
+    info = _generator_info(spec, paths, state, model, tok_state, settings)
+    if kind == "masked":
+        info["length_estimator"] = relative(paths.get("length_estimator", Path("random-init")))
+        info["length_mode"] = spec.get("length_mode", "sample")
+    generate = TokenGenerator(sampler, tokenizer, text, model.config.max_tokens, batch_size,
+                              spec.get("duration", "fixed"))
+    return Row(key, spec, generate, info)
+
+
+def describe(row: Row) -> str:
+    info = row.info
+    if row.spec["kind"] == "real":
+        return "the real test motions, each with one of its own captions (the ceiling)"
+    if row.spec["kind"] == "retrieval":
+        return (f"non-learned baseline: the {info['split']} motion whose caption is nearest (MiniLM sentence "
+                f"cosine) to the prompt, cut to the requested length ({info['captions']} distinct captions)")
+    s = info["sampling"]
+    parts = [f"temperature {s['temperature']}", f"top-k {s['top_k'] or 'off'}",
+             f"top-p {s['top_p'] if s['top_p'] < 1 else 'off'}", f"guidance {s['guidance_scale']}"]
+    if "steps" in s:
+        parts.append(f"{s['steps']} steps")
+    duration = ("the real motion's length in tokens" if info["duration"] == "fixed"
+                else "automatic duration")
+    return (f"`{info['checkpoint']}` (step {info['step']}, {info['parameters'] / 1e6:.2f} M parameters) over "
+            f"`{info['tokenizer']}` tokens (step {info['tokenizer_step']}); {duration}; {', '.join(parts)}")
+
+
+# --- measuring --------------------------------------------------------------------------------------------
+
+def protocol_config(config: dict, base: Path = DEFAULT_PROTOCOL) -> ProtocolConfig:
+    defaults = json.loads(Path(base).read_text()).get("protocol", {})
+    return ProtocolConfig(**{**defaults, **config.get("protocol", {})})
+
+
+def planned_generations(protocol: ProtocolConfig, test_motions: int, paraphrase: dict, prompts: int) -> int:
+    """Motions one generator row makes: every repeat's test set and MultiModality set, then the paraphrases."""
+    per_repeat = test_motions + protocol.mm_texts * protocol.mm_generations
+    return protocol.repeats * per_repeat + int(paraphrase.get("repeats", 3)) * prompts
+
+
+def set_duration(row: Row, duration: str) -> str | None:
+    """Switch a token generator's duration; returns the old one (None for other rows)."""
+    if isinstance(row.generate, TokenGenerator):
+        old, row.generate.duration = row.generate.duration, duration
+        return old
+    return None
+
+
+def paraphrase_row(row: Row, prompts: ParaphraseSet, classifier: ContentClassifier, settings: dict) -> dict:
+    old = set_duration(row, settings.get("duration", "auto"))
+    ranks, frames = [], []
+    try:
+        for r in range(settings.get("repeats", 3)):
+            motions = row.generate(prompts.texts, None, np.random.default_rng([settings.get("seed", 1), r]))
+            frames += [len(m) for m in motions]
+            ranks.append(classifier.motions(motions, prompts.labels))
+    finally:
+        if old is not None:
+            row.generate.duration = old
+    return {**summarise(ranks, prompts.labels), "mean_frames": float(np.mean(frames))}
+
+
+def single_prompt_latency(row: Row, caption: str, frames: int, runs: int) -> dict:
+    """Seconds for one prompt at batch size 1 (what one browser request asks), `runs` times."""
+    seconds = []
+    for r in range(runs):
+        start = time.perf_counter()
+        row.generate([caption], [frames], np.random.default_rng([7, r]))
+        seconds.append(time.perf_counter() - start)
+    return {"runs": runs, "frames": int(frames), "median_seconds": statistics.median(seconds), "seconds": seconds}
+
+
+def cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def text_features(data: Path, encoder=None) -> TextFeatures:
+    """The training text caches that exist (built by scripts/train-generators.sh); other captions are encoded
+    on first use."""
+    caches = [TextCache(cache_dir(data) / s) for s in TEXT_SPLITS if (cache_dir(data) / f"{s}.json").exists()]
+    return TextFeatures(caches, encoder)
+
+
+def dataset_notes(test: EvalSet, train_captions: set[str], max_frames: int, batch: int, classes: int) -> str:
+    longer = int((test.lengths > max_frames).sum())
+    captions = test.unique_captions()
+    shared = sum(c in train_captions for c in captions)
+    return (f"{longer} of {len(test.motions)} test motions are longer than {max_frames} frames; generators make "
+            f"them {max_frames} frames (the longest the models know), the real and retrieval rows keep their "
+            f"length. {shared} of the {len(captions)} distinct test captions are also train captions (the "
+            f"captions are templated), which the retrieval baseline exploits. Chance R-precision in a batch "
+            f"of {batch} is {1 / batch:.3f} / {2 / batch:.3f} / {3 / batch:.3f}; chance for the {classes}-way "
+            f"paraphrase check is {1 / classes:.3f} (top-1) and {3 / classes:.3f} (top-3). Evaluator features are unit vectors: MM-Dist and Diversity lie in [0, 2].")
+
+
+def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, rows: list[str] | None = None,
+        text_encoder=None, allow_missing: bool = False, check_sha: bool = True, config_file: str = "",
+        log: Callable[[str], None] = print) -> dict:
+    started = time.perf_counter()
+    protocol = protocol_config(config)
+    batch_size = int(config.get("batch_size", 64))
+    clips = load_split("test", data)
+    test = EvalSet.from_clips(clips)
+    contents = [clip.label.split("|")[0] for clip in clips]
+    text = text_features(data, text_encoder)
+    cache = FeatureCache(test, evaluator)
+    para = config.get("paraphrase", {})
+    prompts = ParaphraseSet.load(resolve(para.get("file", "configs/paraphrases.json")))
+    classifier = ContentClassifier(evaluator, prompts.contents)
+    ceiling_ranks = classifier.ranks(cache.real, contents)
+    text_ranks = classifier.texts(prompts.texts, prompts.labels)
+    single_runs = int(config.get("timing", {}).get("single_prompt_runs", 0))
+    median_frames = int(np.median(test.lengths))
+
+    results, skipped = [], {}
+    for key, spec in config["rows"].items():
+        if rows and key not in rows:
+            continue
+        try:
+            row = build_row(key, spec, text=text, data=data, batch_size=batch_size, check_sha=check_sha)
+        except MissingInput as missing:
+            if not allow_missing:
+                raise SystemExit(f"{key}: missing {missing} (train it first, or pass --allow-missing)") from None
+            skipped[key] = f"missing {missing}"
+            log(f"[generation] skipping {key}: missing {missing}")
+            continue
+        log(f"[generation] {key}: {describe(row)}")
+        t0 = time.perf_counter()
+        metrics = evaluate_row(test, evaluator, protocol, generate=row.generate, cache=cache, groups=contents)
+        entry = {"name": spec.get("title", key), "key": key, "description": describe(row), "metrics": metrics,
+                 "generator": row.info, "seconds": time.perf_counter() - t0}
+        if row.generate is not None:
+            timing = {"protocol": row.timer.summary(), "batch_size": batch_size, "threads": torch.get_num_threads()}
+            row.timer.__init__()
+            entry["paraphrase"] = paraphrase_row(row, prompts, classifier, para)
+            timing["paraphrase"] = row.timer.summary()
+            if single_runs:
+                timing["single_prompt"] = single_prompt_latency(row, test.captions[0][0], median_frames, single_runs)
+            entry["timing"] = timing
+        results.append(entry)
+        m = metrics
+        log(f"[generation] {key}: top1 {m['r_precision_top1']['mean']:.3f} top3 {m['r_precision_top3']['mean']:.3f} "
+            f"FID {m['fid']['mean']:.3f} ({entry['seconds']:.0f} s)")
+
+    from ..data.dataset import MotionDataset
+
+    train_captions = {c for item in MotionDataset(data, "train").items for c in item["captions"]}
+    document = results_document("Text-to-motion generation", evaluator, protocol, "test", len(clips), results,
+                                notes=dataset_notes(test, train_captions, MAX_FRAMES, protocol.batch_size,
+                                                    len(prompts.contents)))
+    document["run"] = {
+        "config": config_file, "threads": torch.get_num_threads(), "batch_size": batch_size,
+        "torch": torch.__version__, "cpu": cpu_name(), "cpu_count": os.cpu_count(),
+        "wall_seconds": time.perf_counter() - started, "skipped": skipped,
+        "generations_per_generator": planned_generations(protocol, len(test.motions), para, len(prompts.texts)),
+    }
+    document["paraphrase"] = {
+        "definition": PARAPHRASE_DEFINITION, "file": relative(resolve(para.get("file", "configs/paraphrases.json"))),
+        "prompts": len(prompts.texts), "repeats": para.get("repeats", 3), "duration": para.get("duration", "auto"),
+        "contents": prompts.contents, "canonical_captions": dict(zip(prompts.contents, classifier.captions)),
+        "real_test_motions": {**accuracy(ceiling_ranks), "count": len(ceiling_ranks),
+                              "by_content": {c: accuracy(ceiling_ranks[np.asarray(contents) == c])
+                                             for c in sorted(set(contents))}},
+        "paraphrase_text": {**accuracy(text_ranks), "count": len(text_ranks)},
+    }
+    write_results(document, out)
+    if table is not None:
+        from .generation_tables import generation_markdown
+
+        table.parent.mkdir(parents=True, exist_ok=True)
+        table.write_text(generation_markdown(out))
+    return document
+
+
+# --- estimate ---------------------------------------------------------------------------------------------
+
+def estimate(config: dict, *, data: Path, rows: list[str] | None, random_init: bool, text_encoder=None,
+             log: Callable[[str], None] = print) -> dict:
+    """Time one batch of real test captions per generator row and predict the run. The run sorts prompts by
+    length, so a batch costs about its longest member: the timed batch is at the mean, over the test set's
+    length-sorted batches, of each batch's longest token count."""
+    protocol = protocol_config(config)
+    batch_size = int(config.get("batch_size", 64))
+    clips = load_split("test", data)
+    max_tokens = MAX_FRAMES // 4
+    ordered = sorted(frames_to_tokens(len(c.motion), max_tokens) for c in clips)
+    batches = [ordered[s:s + batch_size] for s in range(0, len(ordered), batch_size)]
+    tokens = round(sum(max(b) * len(b) for b in batches) / len(ordered))
+    pick = np.random.default_rng(0).permutation(len(clips))[:batch_size]
+    captions = [clips[i].captions[0] for i in pick]
+    lengths = [4 * tokens] * len(captions)
+    text = text_features(data, text_encoder)
+    text.sentence(captions)                                      # encode outside the timing
+    para = config.get("paraphrase", {})
+    prompts = len(ParaphraseSet.load(resolve(para.get("file", "configs/paraphrases.json"))).texts)
+    planned = planned_generations(protocol, len(clips), para, prompts)
+    report = {"threads": torch.get_num_threads(), "batch_size": batch_size, "cpu": cpu_name(),
+              "tokens_per_motion": tokens,
+              "planned_generations_per_generator": planned, "rows": {}}
+    for key, spec in config["rows"].items():
+        if (rows and key not in rows) or spec["kind"] in ("real", "retrieval"):
+            continue
+        row = build_row(key, spec, text=text, data=data, batch_size=batch_size, random_init=random_init)
+        row.generate(captions[:2], lengths[:2], np.random.default_rng(1))     # warm-up
+        start = time.perf_counter()
+        row.generate(captions, lengths, np.random.default_rng(2))
+        seconds = time.perf_counter() - start
+        per_sample = seconds / len(captions)
+        report["rows"][key] = {"seconds_per_batch": seconds, "ms_per_sample": 1000 * per_sample,
+                               "parameters": row.info["parameters"], "predicted_minutes": per_sample * planned / 60}
+        log(f"[estimate] {key}: {seconds:.2f} s per batch of {len(captions)} ({1000 * per_sample:.1f} ms/sample, "
+            f"{row.info['parameters'] / 1e6:.2f} M params) -> ~{per_sample * planned / 60:.1f} min for {planned} "
+            f"generations")
+    total = sum(r["predicted_minutes"] for r in report["rows"].values())
+    report["predicted_minutes_total"] = total
+    log(f"[estimate] generators together: ~{total:.1f} min with {report['threads']} thread(s) "
+        f"(plus evaluator features and loading)")
+    return report
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="config overrides, e.g. protocol.repeats=20 rows.ar_conv2d.sampling.guidance_scale=3")
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA_DIR)
+    p.add_argument("--weights", type=Path, default=None, help="evaluator weights (default: the committed ones)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    p.add_argument("--table", type=Path, default=DEFAULT_TABLE)
+    p.add_argument("--rows", nargs="*", default=None, help="row keys to run (default: all)")
+    p.add_argument("--threads", type=int, default=None, help="torch threads (default: the config's)")
+    p.add_argument("--allow-missing", action="store_true", help="skip rows whose checkpoints do not exist yet")
+    p.add_argument("--allow-tokenizer-mismatch", action="store_true")
+    p.add_argument("--estimate", action="store_true", help="time one batch per generator and predict the run")
+    p.add_argument("--random-init", action="store_true", help="with --estimate: networks from their configs")
+    args = p.parse_args(argv)
+    config = load_config(args.config, args.set)
+    torch.set_num_threads(args.threads or int(config.get("threads", 1)))
+    if args.estimate:
+        print(json.dumps(estimate(config, data=args.data, rows=args.rows, random_init=args.random_init), indent=1))
+        return
+    from .evaluator import DEFAULT_WEIGHTS, Evaluator
+
+    evaluator = Evaluator(args.weights or DEFAULT_WEIGHTS)
+    run(config, data=args.data, evaluator=evaluator, out=args.out, table=args.table, rows=args.rows,
+        allow_missing=args.allow_missing, check_sha=not args.allow_tokenizer_mismatch,
+        config_file=relative(args.config))
+    print(f"wrote {args.out} and {args.table}")
+
+
+if __name__ == "__main__":
+    main()
