@@ -289,11 +289,13 @@ def write_json(path: Path, obj: dict) -> Path:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=GOLDEN_DIR)
-    parser.add_argument("--bundle", type=Path, help="also write fixture_bundle.json for this bundle")
+    parser.add_argument("--bundle", type=Path, help="also write the bundle goldens for this bundle")
+    parser.add_argument("--golden-name", default="fixture_bundle.json",
+                        help="file name of the bundle goldens (shipped bundles: <id>_bundle.json)")
     args = parser.parse_args(argv)
     print(write_json(args.out / "sampling.json", build_sampling_goldens()))
     if args.bundle is not None:
-        print(write_json(args.out / "fixture_bundle.json", build_bundle_goldens(args.bundle)))
+        print(write_json(args.out / args.golden_name, build_bundle_goldens(args.bundle)))
 
 
 if __name__ == "__main__":

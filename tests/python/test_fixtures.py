@@ -12,6 +12,8 @@ from motionscribe.fixtures import DEFAULT_OUT, TOKENIZER_FILES, build_fixture_bu
 from motionscribe.manifest import sha256_file, validate_bundle
 from motionscribe.onnx_export import session
 
+from closeness import FLOAT_TOL, assert_close_json
+
 BUNDLE_GOLDEN = goldens.GOLDEN_DIR / "fixture_bundle.json"
 
 
@@ -44,7 +46,6 @@ def test_real_tokenizer_files_are_shipped():
 
 # Float results (a codebook built from data, ORT's kernels) differ in the last bits between CPUs, so
 # rebuilt files are compared by value: same graphs, same integers, floats within FLOAT_TOL.
-FLOAT_TOL = dict(rtol=1e-5, atol=1e-6)
 
 
 def _assert_same_onnx(committed, fresh, name):
@@ -69,24 +70,6 @@ def _without_file_hashes(value):
     return value
 
 
-def _assert_close_json(expected, actual, path=""):
-    if isinstance(expected, dict) and expected.get("dtype") == "float32" and "data" in expected:
-        assert expected["shape"] == actual["shape"], path
-        np.testing.assert_allclose(actual["data"], expected["data"], **FLOAT_TOL, err_msg=path)
-    elif isinstance(expected, dict):
-        assert expected.keys() == actual.keys(), path
-        for key in expected:
-            _assert_close_json(expected[key], actual[key], f"{path}/{key}")
-    elif isinstance(expected, list):
-        assert len(expected) == len(actual), path
-        for i, (e, a) in enumerate(zip(expected, actual)):
-            _assert_close_json(e, a, f"{path}[{i}]")
-    elif isinstance(expected, float):
-        assert actual == pytest.approx(expected, rel=1e-5, abs=1e-6), path
-    else:
-        assert expected == actual, path
-
-
 def test_rebuilding_gives_the_committed_bundle(rebuilt):
     committed, fresh = _files(DEFAULT_OUT), _files(rebuilt)
     assert committed.keys() == fresh.keys()
@@ -103,7 +86,7 @@ def test_rebuilding_gives_the_committed_bundle(rebuilt):
 def test_goldens_are_current():
     expected = json.loads(BUNDLE_GOLDEN.read_text())
     assert expected["manifest_sha256"] == sha256_file(DEFAULT_OUT / "manifest.json"), "goldens are of another bundle"
-    _assert_close_json(expected, goldens.build_bundle_goldens(DEFAULT_OUT))
+    assert_close_json(expected, goldens.build_bundle_goldens(DEFAULT_OUT))
 
 
 def test_a_changed_golden_is_caught():
@@ -111,7 +94,7 @@ def test_a_changed_golden_is_caught():
     broken = json.loads(json.dumps(expected))
     broken["tokenizers"][0]["decoder_motion"]["data"][0] += 1e-3
     with pytest.raises(AssertionError):
-        _assert_close_json(expected, broken)
+        assert_close_json(expected, broken)
 
 
 def test_golden_generations_decode_to_motion():

@@ -1,6 +1,7 @@
-// The fixture bundle run by onnxruntime-web in Node (from buffers) against Python onnxruntime goldens
-// (tests/fixtures/golden/fixture_bundle.json): graph outputs to 1e-4, seeded generations token for token.
-import { readFileSync } from 'node:fs';
+// Each bundle with goldens run by onnxruntime-web in Node (from buffers) against Python onnxruntime goldens
+// (tests/fixtures/golden/<bundle>_bundle.json): graph outputs to 1e-4, seeded generations token for token.
+// The fixture bundle always; shipped bundles (public/models/<id>/) once their goldens are written.
+import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
 import { Engine, type GenerateRequest } from '../../web/engine/engine';
@@ -26,9 +27,11 @@ interface BundleGolden {
 }
 
 const ROOT = path.resolve(__dirname, '../..');
-const MANIFEST = path.join(ROOT, 'public/models/fixtures/manifest.json');
-const golden: BundleGolden = JSON.parse(readFileSync(path.join(ROOT, 'tests/fixtures/golden/fixture_bundle.json'), 'utf8'));
 const TOLERANCE = 1e-4;
+const BUNDLES = [
+  { id: 'fixtures', manifest: 'public/models/fixtures/manifest.json', golden: 'tests/fixtures/golden/fixture_bundle.json' },
+  { id: 'bandai', manifest: 'public/models/bandai/manifest.json', golden: 'tests/fixtures/golden/bandai_bundle.json' },
+].filter((b) => b.id === 'fixtures' || (existsSync(path.join(ROOT, b.manifest)) && existsSync(path.join(ROOT, b.golden))));
 
 function expectClose(actual: ArrayLike<number>, expected: Tensor, what: string) {
   expect(actual.length, `${what}: length`).toBe(expected.data.length);
@@ -41,106 +44,110 @@ function expectClose(actual: ArrayLike<number>, expected: Tensor, what: string) 
   expect(worst, `${what}: max |diff| ${worst} at ${at}`).toBeLessThanOrEqual(TOLERANCE);
 }
 
-let engine: Engine;
-beforeAll(async () => {
-  engine = await Engine.load(MANIFEST, { loader: fileLoader(), runtime: { numThreads: 1 } });
-  // Load every generator up front so the per-test timings are the models', not the loading.
-  await Promise.all(engine.manifest.generators.map((g) => engine.generator(g.id)));
-});
+describe.each(BUNDLES)('bundle $id', (bundle) => {
+  const golden: BundleGolden = JSON.parse(readFileSync(path.join(ROOT, bundle.golden), 'utf8'));
 
-const goldenText = () => ({
-  tokenStates: Float32Array.from(golden.text.token_states.data),
-  mask: golden.text.attention_mask.data,
-  sentenceEmbedding: Float32Array.from(golden.text.sentence_embedding.data),
-  length: golden.text.input_ids.shape[1],
-  hidden: golden.text.token_states.shape[2],
-});
-
-describe('text encoder', () => {
-  it('tokenizes the caption to the Python ids (transformers.js from the bundle folder)', () => {
-    const tokens = engine.text.tokenize(golden.text.caption);
-    expect(tokens.inputIds).toEqual(golden.text.input_ids.data);
-    expect(tokens.attentionMask).toEqual(golden.text.attention_mask.data);
+  let engine: Engine;
+  beforeAll(async () => {
+    engine = await Engine.load(path.join(ROOT, bundle.manifest), { loader: fileLoader(), runtime: { numThreads: 1 } });
+    // Load every generator up front so the per-test timings are the models', not the loading.
+    await Promise.all(engine.manifest.generators.map((g) => engine.generator(g.id)));
   });
 
-  it('matches token_states and sentence_embedding', async () => {
-    const text = await engine.text.encode(golden.text.caption);
-    expectClose(text.tokenStates, golden.text.token_states, 'token_states');
-    expectClose(text.sentenceEmbedding, golden.text.sentence_embedding, 'sentence_embedding');
+  const goldenText = () => ({
+    tokenStates: Float32Array.from(golden.text.token_states.data),
+    mask: golden.text.attention_mask.data,
+    sentenceEmbedding: Float32Array.from(golden.text.sentence_embedding.data),
+    length: golden.text.input_ids.shape[1],
+    hidden: golden.text.token_states.shape[2],
   });
 
-  it('gives the same outputs when the caption is padded to max_tokens (padding is masked)', async () => {
-    const tokens = padTokens(engine.text.tokenize(golden.text.caption), engine.manifest.text_encoder.max_tokens);
-    const padded = await engine.text.encodeTokens(tokens);
-    const L = golden.text.input_ids.shape[1];
-    expectClose(padded.tokenStates.subarray(0, L * padded.hidden), golden.text.token_states, 'padded token_states');
-    expectClose(padded.sentenceEmbedding, golden.text.sentence_embedding, 'padded sentence_embedding');
-  });
-});
+  describe('text encoder', () => {
+    it('tokenizes the caption to the Python ids (transformers.js from the bundle folder)', () => {
+      const tokens = engine.text.tokenize(golden.text.caption);
+      expect(tokens.inputIds).toEqual(golden.text.input_ids.data);
+      expect(tokens.attentionMask).toEqual(golden.text.attention_mask.data);
+    });
 
-describe('motion tokenizers', () => {
-  it.each(golden.tokenizers.map((t) => [t.id, t] as const))('%s encoder and decoder', async (id, t) => {
-    const tokenizer = await engine.tokenizer(id);
-    expect(Array.from(await tokenizer.encode(Float32Array.from(t.encoder_input.data)))).toEqual(t.encoder_tokens.data);
-    expectClose(await tokenizer.decode(Int32Array.from(t.decoder_input.data)), t.decoder_motion, `${id} decoder motion`);
-  });
-});
+    it('matches token_states and sentence_embedding', async () => {
+      const text = await engine.text.encode(golden.text.caption);
+      expectClose(text.tokenStates, golden.text.token_states, 'token_states');
+      expectClose(text.sentenceEmbedding, golden.text.sentence_embedding, 'sentence_embedding');
+    });
 
-describe('generator graphs', () => {
-  for (const g of golden.generators) {
-    if (g.ar_steps) {
-      const steps = g.ar_steps;
-      it(`${g.id}: guided autoregressive steps with the key/value cache`, async () => {
-        const generator = (await engine.generator(g.id)) as AutoregressiveGenerator;
-        const step = generator.stepper(goldenText(), true);
-        for (const [s, token] of steps.tokens.entries()) {
-          expectClose(await step(token, s), steps.logits[s], `${g.id} step ${s} logits`);
-        }
-      });
+    it('gives the same outputs when the caption is padded to max_tokens (padding is masked)', async () => {
+      const tokens = padTokens(engine.text.tokenize(golden.text.caption), engine.manifest.text_encoder.max_tokens);
+      const padded = await engine.text.encodeTokens(tokens);
+      const L = golden.text.input_ids.shape[1];
+      expectClose(padded.tokenStates.subarray(0, L * padded.hidden), golden.text.token_states, 'padded token_states');
+      expectClose(padded.sentenceEmbedding, golden.text.sentence_embedding, 'padded sentence_embedding');
+    });
+  });
+
+  describe('motion tokenizers', () => {
+    it.each(golden.tokenizers.map((t) => [t.id, t] as const))('%s encoder and decoder', async (id, t) => {
+      const tokenizer = await engine.tokenizer(id);
+      expect(Array.from(await tokenizer.encode(Float32Array.from(t.encoder_input.data)))).toEqual(t.encoder_tokens.data);
+      expectClose(await tokenizer.decode(Int32Array.from(t.decoder_input.data)), t.decoder_motion, `${id} decoder motion`);
+    });
+  });
+
+  describe('generator graphs', () => {
+    for (const g of golden.generators) {
+      if (g.ar_steps) {
+        const steps = g.ar_steps;
+        it(`${g.id}: guided autoregressive steps with the key/value cache`, async () => {
+          const generator = (await engine.generator(g.id)) as AutoregressiveGenerator;
+          const step = generator.stepper(goldenText(), true);
+          for (const [s, token] of steps.tokens.entries()) {
+            expectClose(await step(token, s), steps.logits[s], `${g.id} step ${s} logits`);
+          }
+        });
+      }
+      if (g.masked_pass) {
+        const pass = g.masked_pass;
+        it(`${g.id}: one masked pass`, async () => {
+          const generator = (await engine.generator(g.id)) as MaskedGenerator;
+          expectClose(await generator.predict(goldenText(), Int32Array.from(pass.tokens.data), false), pass.logits, `${g.id} logits`);
+        });
+      }
+      if (g.length) {
+        const length = g.length;
+        it(`${g.id}: length estimator`, async () => {
+          const generator = (await engine.generator(g.id)) as MaskedGenerator;
+          expectClose(await generator.lengthLogits(goldenText()), length.length_logits, `${g.id} length_logits`);
+          expect(await generator.estimateLength(goldenText())).toBe(length.argmax_tokens);
+        });
+      }
     }
-    if (g.masked_pass) {
-      const pass = g.masked_pass;
-      it(`${g.id}: one masked pass`, async () => {
-        const generator = (await engine.generator(g.id)) as MaskedGenerator;
-        expectClose(await generator.predict(goldenText(), Int32Array.from(pass.tokens.data), false), pass.logits, `${g.id} logits`);
-      });
-    }
-    if (g.length) {
-      const length = g.length;
-      it(`${g.id}: length estimator`, async () => {
-        const generator = (await engine.generator(g.id)) as MaskedGenerator;
-        expectClose(await generator.lengthLogits(goldenText()), length.length_logits, `${g.id} length_logits`);
-        expect(await generator.estimateLength(goldenText())).toBe(length.argmax_tokens);
-      });
-    }
-  }
-});
+  });
 
-describe('seeded generations through the engine', () => {
-  it.each(golden.generations.map((g, i) => [`${g.generator} seed ${g.seed}${g.kept ? ' (inpainting)' : ''}`, i] as const))(
-    '%s gives the Python tokens',
-    async (_name, i) => {
-      const g = golden.generations[i];
-      const request: GenerateRequest = {
-        text: golden.text.caption,
-        generator: g.generator,
-        seconds: 'auto',
-        tokens: g.n_tokens ?? undefined,
-        seed: g.seed,
-        temperature: g.settings.temperature,
-        topK: g.settings.top_k,
-        topP: g.settings.top_p,
-        guidance: g.settings.guidance_scale,
-        steps: g.settings.steps,
-        inpaint: g.kept && g.editable
-          ? { tokens: Int32Array.from(g.kept.flat()), editable: Uint8Array.from(g.editable.flat(), Number) }
-          : undefined,
-      };
-      const result = await engine.generate(request);
-      expect(Array.from(result.tokens)).toEqual(g.tokens.flat());
-      const timeSteps = result.tokens.length / result.columns;
-      expect(result.frameCount).toBe(4 * timeSteps);
-      expect(result.frames.every(Number.isFinite)).toBe(true);
-    },
-  );
+  describe('seeded generations through the engine', () => {
+    it.each(golden.generations.map((g, i) => [`${g.generator} seed ${g.seed}${g.kept ? ' (inpainting)' : ''}`, i] as const))(
+      '%s gives the Python tokens',
+      async (_name, i) => {
+        const g = golden.generations[i];
+        const request: GenerateRequest = {
+          text: golden.text.caption,
+          generator: g.generator,
+          seconds: 'auto',
+          tokens: g.n_tokens ?? undefined,
+          seed: g.seed,
+          temperature: g.settings.temperature,
+          topK: g.settings.top_k,
+          topP: g.settings.top_p,
+          guidance: g.settings.guidance_scale,
+          steps: g.settings.steps,
+          inpaint: g.kept && g.editable
+            ? { tokens: Int32Array.from(g.kept.flat()), editable: Uint8Array.from(g.editable.flat(), Number) }
+            : undefined,
+        };
+        const result = await engine.generate(request);
+        expect(Array.from(result.tokens)).toEqual(g.tokens.flat());
+        const timeSteps = result.tokens.length / result.columns;
+        expect(result.frameCount).toBe(4 * timeSteps);
+        expect(result.frames.every(Number.isFinite)).toBe(true);
+      },
+    );
+  });
 });

@@ -1,0 +1,36 @@
+"""Every shipped bundle listed in public/models/index.json (fixtures aside) is valid, says it is non-commercial,
+and its Python ORT outputs are the goldens the Node parity test holds ORT-web to."""
+import json
+
+import pytest
+
+from motionscribe import goldens
+from motionscribe.manifest import validate_bundle
+from motionscribe.skeleton import REPO_ROOT
+
+from closeness import assert_close_json
+
+MODELS = REPO_ROOT / "public" / "models"
+INDEX = json.loads((MODELS / "index.json").read_text())
+SHIPPED = [b for b in INDEX["bundles"] if b["id"] != "fixtures"]
+
+
+def test_index_default_is_listed():
+    assert INDEX["default"] in {b["id"] for b in INDEX["bundles"]}
+
+
+@pytest.mark.parametrize("entry", SHIPPED, ids=[b["id"] for b in SHIPPED])
+def test_shipped_bundle_is_valid_and_non_commercial(entry):
+    folder = (MODELS / entry["path"]).parent
+    manifest = validate_bundle(folder)
+    assert not manifest.get("fixture", False)
+    assert manifest["provenance"]["commercial_use"] is False and "NC" in manifest["provenance"]["licence"]
+    assert (folder / "NOTICE").read_text().lower().count("non-commercial") >= 1
+
+
+@pytest.mark.parametrize("entry", SHIPPED, ids=[b["id"] for b in SHIPPED])
+def test_shipped_bundle_goldens_are_current(entry):
+    folder = (MODELS / entry["path"]).parent
+    path = goldens.GOLDEN_DIR / f"{entry['id']}_bundle.json"
+    assert path.exists(), f"write them: uv run python -m motionscribe.goldens --bundle {folder} --golden-name {path.name}"
+    assert_close_json(json.loads(path.read_text()), goldens.build_bundle_goldens(folder))
