@@ -18,6 +18,7 @@ for cfg in "${CONFIGS[@]}"; do
   args+=(--tokenizer "${cfg#vq_}=$ck")
 done
 uv run --frozen python -m motionscribe.eval.reconstruction "${args[@]}" --data "$DATA" --out results/reconstruction.json
-ablation=(); [ -f results/codebook_ablation.json ] && ablation=(--ablation results/codebook_ablation.json)
-uv run --frozen python -m motionscribe.eval.reconstruction_tables results/reconstruction.json "${ablation[@]}" \
+extra=(); [ -f results/codebook_ablation.json ] && extra+=(--ablation results/codebook_ablation.json)
+[ -f results/column_comparison.json ] && extra+=(--columns results/column_comparison.json)
+uv run --frozen python -m motionscribe.eval.reconstruction_tables results/reconstruction.json "${extra[@]}" \
   --out ../docs/results/reconstruction.md

@@ -81,7 +81,8 @@ def test_every_model_is_measured_with_every_extractor(results):
 
 def test_tables_are_generated_from_the_file(results, tmp_path):
     path, doc = results
-    md = reconstruction_tables.reconstruction_markdown(path, ablation=path)
+    md = reconstruction_tables.reconstruction_markdown(path, ablation=path, columns=path)
     assert f"{doc['rows']['conv2d']['mpjpe']:.4f}" in md and f"{doc['rows']['joint2d']['mpjpe_px']:.1f}" in md
     assert md.count(f"\n| {JOINTS[4]} |") == 1 and "Table 3" in md
+    assert f"| joint2d | 6 | {doc['rows']['joint2d']['parameters'] / 1e6:.2f} M |" in md
     assert "do not edit by hand" in md.splitlines()[0]
