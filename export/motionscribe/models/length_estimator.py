@@ -1,32 +1,20 @@
 """Length estimator: sentence embedding [B, H] -> length_logits [B, max_tokens] (index i = i + 1 tokens)."""
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import torch.nn.functional as F
 from torch import nn
+from .config import JsonConfig
 
 
 @dataclass
-class LengthConfig:
+class LengthConfig(JsonConfig):
     max_tokens: int = 49
     text_dim: int = 384
     hidden: int = 256
     dropout: float = 0.1
     name: str = ""
-
-    @classmethod
-    def from_dict(cls, raw: dict) -> "LengthConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
-
-    @classmethod
-    def load(cls, path: str | Path) -> "LengthConfig":
-        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class LengthEstimator(nn.Module):

@@ -6,19 +6,18 @@ key/value cache, exactly the contract's autoregressive step graph.
 """
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from ..attention import MLP, MultiHeadAttention, TextMemory, attend
+from ..config import JsonConfig
 
 
 @dataclass
-class ARConfig:
+class ARConfig(JsonConfig):
     codebook_size: int = 512
     max_tokens: int = 49
     d_model: int = 384
@@ -37,17 +36,6 @@ class ARConfig:
     def special_tokens(self) -> dict:
         k = self.codebook_size
         return {"end": k, "begin": k + 1, "pad": k + 2}
-
-    @classmethod
-    def from_dict(cls, raw: dict) -> "ARConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
-
-    @classmethod
-    def load(cls, path: str | Path) -> "ARConfig":
-        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class Block(nn.Module):

@@ -6,20 +6,19 @@ Input ids: codes 0..K-1, mask = K, pad = K + 1; output logits cover the K codes.
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from ..attention import MLP, MultiHeadAttention, TextMemory
+from ..config import JsonConfig
 
 
 @dataclass
-class MaskedConfig:
+class MaskedConfig(JsonConfig):
     codebook_size: int = 512
     columns: int = 6
     max_tokens: int = 49
@@ -34,17 +33,6 @@ class MaskedConfig:
     @property
     def special_tokens(self) -> dict:
         return {"mask": self.codebook_size, "pad": self.codebook_size + 1}
-
-    @classmethod
-    def from_dict(cls, raw: dict) -> "MaskedConfig":
-        return cls(**{k: v for k, v in raw.items() if not k.startswith("_") and k != "train"})  # "train": the schedule
-
-    @classmethod
-    def load(cls, path: str | Path) -> "MaskedConfig":
-        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class AxisBlock(nn.Module):

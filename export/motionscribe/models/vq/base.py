@@ -6,9 +6,7 @@ C token columns) and back; one token per grid cell.
 """
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import torch
 import torch.nn.functional as F
@@ -16,12 +14,13 @@ from torch import nn
 
 from ...skeleton import NUM_JOINTS
 from .quantizer import EMAQuantizer
+from ..config import JsonConfig
 
 DOWNSAMPLE = 4  # two stride-2 stages
 
 
 @dataclass
-class VQConfig:
+class VQConfig(JsonConfig):
     kind: str                       # conv1d | conv2d | joint2d
     codebook_size: int = 512
     code_dim: int = 256
@@ -37,18 +36,6 @@ class VQConfig:
     joint_groups: list[list[int]] | None = None   # joint2d: joints of each column, in column order
     group_names: list[str] | None = None
     name: str = ""
-
-    @classmethod
-    def from_dict(cls, raw: dict) -> "VQConfig":
-        raw = {k: v for k, v in raw.items() if not k.startswith("_") and k != "train"}  # "train": the schedule, read by train/vq.py
-        return cls(**raw)
-
-    @classmethod
-    def load(cls, path: str | Path) -> "VQConfig":
-        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 class MotionVQ(nn.Module):
