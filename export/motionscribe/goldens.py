@@ -169,14 +169,19 @@ def build_sampling_goldens() -> dict:
 # --- fixture_bundle.json --------------------------------------------------------------------------------
 
 GOLDEN_CAPTION = "a person walks forward, then waves with the right hand"
-GENERATIONS = [
-    # (generator id, seed, settings overrides, n_tokens or None)
-    ("ar_conv2d", 1234, {}, None),
-    ("ar_conv2d", 99, {"temperature": 0.8, "top_k": 10, "top_p": 1.0, "guidance_scale": 1.0}, 12),
-    ("ar_conv2d", 7, {"temperature": 0.0}, 6),
-    ("masked_joint2d", 4321, {}, 12),
-    ("masked_joint2d", 8, {"temperature": 0.7, "top_k": 8, "top_p": 0.9, "guidance_scale": 3.0, "steps": 6}, 9),
-]
+# Seeded generations per generator kind: (seed, settings overrides, n_tokens or None), run for every
+# generator of that kind in the bundle, in manifest order.
+GENERATIONS = {
+    "autoregressive": [
+        (1234, {}, None),
+        (99, {"temperature": 0.8, "top_k": 10, "top_p": 1.0, "guidance_scale": 1.0}, 12),
+        (7, {"temperature": 0.0}, 6),
+    ],
+    "masked": [
+        (4321, {}, 12),
+        (8, {"temperature": 0.7, "top_k": 8, "top_p": 0.9, "guidance_scale": 3.0, "steps": 6}, 9),
+    ],
+}
 
 
 def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str, seed: int, overrides: dict,
@@ -264,17 +269,19 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
                                "argmax_tokens": int(np.argmax(length_logits[0])) + 1}
         generator_goldens.append(entry)
 
-    generations = [_generation(manifest, bundle, sessions, (token_states, attention_mask), *spec)
-                   for spec in GENERATIONS]
-    # inpainting: keep the first masked generation, re-generate time steps 3..6 and one extra cell
-    base = next(g for g in generations if g["generator"] == "masked_joint2d")
-    kept = np.asarray(base["tokens"])
-    editable = np.zeros(kept.shape, bool)
-    editable[3:7] = True
-    editable[0, 0] = True
-    generations.append(_generation(manifest, bundle, sessions, (token_states, attention_mask), "masked_joint2d",
-                                   55, {}, kept.shape[0], kept=kept, editable=editable))
-    return {"format": FORMAT_VERSION, "bundle": "public/models/fixtures",
+    text_inputs = (token_states, attention_mask)
+    generations = [_generation(manifest, bundle, sessions, text_inputs, gen["id"], *spec)
+                   for gen in manifest["generators"] for spec in GENERATIONS[gen["kind"]]]
+    # inpainting: keep each masked generator's first generation, re-generate time steps 3..6 and one extra cell
+    for gen in (g for g in manifest["generators"] if g["kind"] == "masked"):
+        base = next(g for g in generations if g["generator"] == gen["id"])
+        kept = np.asarray(base["tokens"])
+        editable = np.zeros(kept.shape, bool)
+        editable[3:7] = True
+        editable[0, 0] = True
+        generations.append(_generation(manifest, bundle, sessions, text_inputs, gen["id"], 55, {}, kept.shape[0],
+                                       kept=kept, editable=editable))
+    return {"format": FORMAT_VERSION, "bundle": bundle.resolve().relative_to(REPO_ROOT).as_posix(),
             "manifest_sha256": sha256_file(bundle / "manifest.json"),
             "text": text, "tokenizers": tokenizer_goldens, "generators": generator_goldens,
             "generations": generations}
