@@ -173,12 +173,13 @@ def test_index_update_is_idempotent_and_keeps_the_default(workspace):
     assert update_index(index, "tiny", "tiny/manifest.json", "Tiny", make_default=True)["default"] == "tiny"
 
 
-def test_the_bandai_bundle_config_is_non_commercial_and_not_the_default():
+def test_the_bandai_bundle_config_is_non_commercial_and_default_only_with_generators():
     config = json.loads((EXPORT_DIR / "configs" / "bundle_bandai.json").read_text())
     p = config["provenance"]
     assert p["licence"] == "CC BY-NC 4.0" and p["commercial_use"] is False
     assert "Bandai-Namco-Research-Motiondataset" in p["data"]
-    assert config["default"] is False  # fixtures stay the default until generators exist
+    if config["default"]:  # the app's default bundle must be able to generate
+        assert config["generators"] and all((EXPORT_DIR / g["checkpoint"]).is_file() for g in config["generators"])
     for item in config["tokenizers"]:
         assert item["checkpoint"].endswith("/final.pt")
     assert (EXPORT_DIR / config["text_encoder"] / "text_encoder.json").is_file()
