@@ -11,14 +11,7 @@ import json
 from pathlib import Path
 
 from ..skeleton import JOINTS
-from .protocol import REPO_ROOT
-
-
-def _relative(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
+from .tables import _relative
 
 
 def _source_line(document: dict, path: Path) -> str:
@@ -74,29 +67,31 @@ def per_joint_table(document: dict) -> str:
     return "\n".join(lines)
 
 
+def _own_encoder_cells(document: dict, name: str, row: dict) -> str:
+    """The cells every short-schedule table shares: reconstruction, FID with its own encoder, codebook use."""
+    own = document["by_extractor"].get(name, {}).get(name)
+    fid = "–" if own is None else f"{own['fid']:.3f}"
+    return (f"{row['mpjpe']:.4f} | {row['mpjpe_px']:.1f} | {fid} | {row['codebook_perplexity']:.1f} | "
+            f"{row['codebook_used'] * 100:.0f}% | {_steps(row)} |")
+
+
+SHORT_HEADER = "MPJPE (units) ↓ | MPJPE (px @512) ↓ | FID (own encoder) ↓ | perplexity | codes used | steps |"
+
+
 def ablation_table(document: dict) -> str:
     """Table 3: codebook size against reconstruction and codebook use, one schedule for every K."""
-    lines = ["| K | MPJPE (units) ↓ | MPJPE (px @512) ↓ | FID (own encoder) ↓ | perplexity | codes used | steps |",
-             "|---|---|---|---|---|---|---|"]
-    rows = sorted(document["rows"].items(), key=lambda item: item[1]["codebook_size"])
-    for name, row in rows:
-        own = document["by_extractor"].get(name, {}).get(name)
-        fid = "–" if own is None else f"{own['fid']:.3f}"
-        lines.append(f"| {row['codebook_size']} | {row['mpjpe']:.4f} | {row['mpjpe_px']:.1f} | {fid} | "
-                     f"{row['codebook_perplexity']:.1f} | {row['codebook_used'] * 100:.0f}% | {_steps(row)} |")
+    lines = [f"| K | {SHORT_HEADER}", "|" + "---|" * 7]
+    for name, row in sorted(document["rows"].items(), key=lambda item: item[1]["codebook_size"]):
+        lines.append(f"| {row['codebook_size']} | " + _own_encoder_cells(document, name, row))
     return "\n".join(lines)
 
 
 def short_schedule_table(document: dict) -> str:
     """A comparison on one short schedule (e.g. column counts): size, reconstruction, codebook use."""
-    lines = ["| tokenizer | columns | parameters | MPJPE (units) ↓ | MPJPE (px @512) ↓ | FID (own encoder) ↓ | "
-             "perplexity | codes used | steps |", "|" + "---|" * 9]
+    lines = [f"| tokenizer | columns | parameters | {SHORT_HEADER}", "|" + "---|" * 9]
     for name, row in document["rows"].items():
-        own = document["by_extractor"].get(name, {}).get(name)
-        fid = "–" if own is None else f"{own['fid']:.3f}"
-        lines.append(f"| {name} | {row['columns']} | {row['parameters'] / 1e6:.2f} M | {row['mpjpe']:.4f} | "
-                     f"{row['mpjpe_px']:.1f} | {fid} | {row['codebook_perplexity']:.1f} | "
-                     f"{row['codebook_used'] * 100:.0f}% | {_steps(row)} |")
+        lines.append(f"| {name} | {row['columns']} | {row['parameters'] / 1e6:.2f} M | "
+                     + _own_encoder_cells(document, name, row))
     return "\n".join(lines)
 
 
