@@ -5,7 +5,6 @@ and the held-out paraphrases."""
 import itertools
 import json
 import math
-import zlib
 
 import numpy as np
 import pytest
@@ -25,33 +24,17 @@ from motionscribe.models.vq import build_tokenizer
 from motionscribe.sampling import SamplerSettings
 from motionscribe.train import textcache
 
+from hashed_text import hashed_encoder, hashed_text
+
 torch.set_num_threads(1)
 REPO = config_path("x").parents[2]
 CONTENTS = ["walk", "bow", "wave-left-hand", "run"]
 PHRASES = {"walk": "walks forward", "bow": "bows politely", "wave-left-hand": "waves the left hand", "run": "runs"}
 
 
-def _hashed(texts):
-    """Hashed word vectors: deterministic, caption-dependent, no MiniLM needed."""
-    words = [["[cls]", *t.lower().replace(".", "").split(), "[sep]"] for t in texts]
-    longest = max(len(w) for w in words)
-    states = np.zeros((len(texts), longest, 384), np.float32)
-    mask = np.zeros((len(texts), longest), np.int64)
-    for b, ws in enumerate(words):
-        for i, w in enumerate(ws):
-            states[b, i] = np.random.default_rng(zlib.crc32(w.encode())).normal(0, 1, 384)
-        mask[b, : len(ws)] = 1
-    pooled = (states * mask[..., None]).sum(1) / mask.sum(1, keepdims=True)
-    return states, mask, (pooled / np.linalg.norm(pooled, axis=1, keepdims=True)).astype(np.float32)
-
-
-def _hashed_encoder():
-    return _hashed, {"encoder": "hashed-test", "max_tokens": 64}
-
-
 class HashedSentences:
     def encode(self, texts):
-        return _hashed(list(texts))[2]
+        return hashed_text(list(texts))[2]
 
 
 def _dataset(root):
@@ -93,7 +76,7 @@ def ws(tmp_path_factory):
     data = root / "ds"
     _dataset(data)
     for split in ("train", "val", "test"):
-        textcache.build(textcache.split_captions(data, split), textcache.cache_dir(data) / split, *_hashed_encoder())
+        textcache.build(textcache.split_captions(data, split), textcache.cache_dir(data) / split, *hashed_encoder())
     torch.manual_seed(0)
     paths = {}
     for name in ("vq_conv1d_tiny", "vq_conv2d_tiny", "vq_joint2d_c6_tiny"):
@@ -112,7 +95,7 @@ def ws(tmp_path_factory):
     save_weights(EvaluatorModel(EvaluatorConfig(width=32, layers=1, heads=2, embed_dim=16, text_hidden=32)), weights)
     evaluator = Evaluator(weights, sentence_encoder=HashedSentences())
     text = generators.TextFeatures([textcache.TextCache(textcache.cache_dir(data) / s) for s in ("train", "test")],
-                                   _hashed_encoder)
+                                   hashed_encoder)
     return {"root": root, "data": data, "paths": paths, "evaluator": evaluator, "text": text}
 
 
@@ -293,7 +276,7 @@ def test_retrieval_returns_a_motion_of_the_nearest_train_caption(ws):
     prompts = ["a person bows politely now", "someone walks forward slowly", "quickly, someone runs"]
     out = retrieval(prompts, [30, 500, 12], np.random.default_rng(0))
     captions = sorted({c for i in range(len(train)) for c in train.captions(i)})
-    similarity = _hashed(prompts)[2] @ _hashed(captions)[2].T
+    similarity = hashed_text(prompts)[2] @ hashed_text(captions)[2].T
     for prompt, motion, length, best in zip(prompts, out, [30, 500, 12], similarity.argmax(1)):
         pool = [train.motion(i)[:length] for i in range(len(train)) if captions[best] in train.captions(i)]
         assert any(np.array_equal(motion, m) for m in pool), prompt
@@ -326,7 +309,7 @@ def _config(ws, **rows):
 def results(ws):
     out, table = ws["root"] / "generation.json", ws["root"] / "generation.md"
     generation.run(_config(ws), data=ws["data"], evaluator=ws["evaluator"], out=out, table=table,
-                   text_encoder=_hashed_encoder, log=lambda _: None)
+                   text_encoder=hashed_encoder, log=lambda _: None)
     return json.loads(out.read_text()), table.read_text(), out
 
 
@@ -372,9 +355,9 @@ def test_missing_checkpoints_stop_the_run_unless_allowed(ws, tmp_path):
     config = {**_config(ws, **rows), "timing": {}, "paraphrase": {**_config(ws)["paraphrase"], "repeats": 1}}
     with pytest.raises(SystemExit, match="none.pt"):
         generation.run(config, data=ws["data"], evaluator=ws["evaluator"], out=tmp_path / "r.json", table=None,
-                       text_encoder=_hashed_encoder, log=lambda _: None)
+                       text_encoder=hashed_encoder, log=lambda _: None)
     doc = generation.run(config, data=ws["data"], evaluator=ws["evaluator"], out=tmp_path / "r.json", table=None,
-                         text_encoder=_hashed_encoder, allow_missing=True, log=lambda _: None)
+                         text_encoder=hashed_encoder, allow_missing=True, log=lambda _: None)
     assert [r["key"] for r in doc["rows"]] == ["real"] and "gone" in doc["run"]["skipped"]
 
 

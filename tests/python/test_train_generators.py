@@ -5,7 +5,6 @@ export to ONNX with ORT parity."""
 import json
 import math
 import random
-import zlib
 
 import numpy as np
 import pytest
@@ -24,6 +23,8 @@ from motionscribe.train import length as train_length
 from motionscribe.train import loop, textcache, tokens
 from motionscribe.train import masked as train_masked
 from motionscribe.train.runtime import seed_everything
+
+from hashed_text import hashed_encoder
 
 torch.set_num_threads(1)
 
@@ -48,22 +49,6 @@ def _dataset(root):
     write_dataset(root, entries, motions, visibles, {"fps": 20, "joints": 18})
 
 
-def _fake_encoder():
-    """Hashed word vectors: deterministic, caption-dependent, no MiniLM needed."""
-    def encode(texts):
-        words = [["[cls]", *t.lower().split(), "[sep]"] for t in texts]
-        longest = max(len(w) for w in words)
-        states = np.zeros((len(texts), longest, 384), np.float32)
-        mask = np.zeros((len(texts), longest), np.int64)
-        for b, ws in enumerate(words):
-            for i, w in enumerate(ws):
-                states[b, i] = np.random.default_rng(zlib.crc32(w.encode())).normal(0, 1, 384)
-            mask[b, : len(ws)] = 1
-        pooled = (states * mask[..., None]).sum(1) / mask.sum(1, keepdims=True)
-        return states, mask, pooled / np.linalg.norm(pooled, axis=1, keepdims=True)
-    return encode, {"encoder": "hashed-test", "max_tokens": 64}
-
-
 def _save_tokenizer(ckpt_dir, name, seed):
     torch.manual_seed(seed)
     config = json.loads(config_path(name).read_text())
@@ -83,7 +68,7 @@ def ws(tmp_path_factory):
     _dataset(data)
     vqs = {name: _save_tokenizer(ckpt, name, seed) for seed, name in enumerate(["vq_conv2d_tiny", "vq_joint2d_c6_tiny"])}
     for split in ("train", "val"):
-        textcache.build(textcache.split_captions(data, split), textcache.cache_dir(data) / split, *_fake_encoder())
+        textcache.build(textcache.split_captions(data, split), textcache.cache_dir(data) / split, *hashed_encoder())
     return {"root": root, "data": data, "ckpt": ckpt, "vqs": vqs}
 
 
@@ -131,7 +116,7 @@ def test_token_cache_holds_each_pieces_codes_and_rebuilds_for_a_new_checkpoint(w
 
 
 def test_text_cache_pads_lookups_and_matches_minilm(tmp_path):
-    encode, meta = _fake_encoder()
+    encode, meta = hashed_encoder()
     captions = ["a person waves", "someone walks forward slowly", "kick"]
     textcache.build(captions, tmp_path / "t", encode, meta)
     cache = textcache.TextCache(tmp_path / "t")
