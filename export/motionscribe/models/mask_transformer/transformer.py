@@ -3,6 +3,13 @@
 Blocks alternate spatial attention (the C columns of one time step) and temporal attention (the N time
 steps of one column); every block also cross-attends to the text (with the null slot) and has an MLP.
 Input ids: codes 0..K-1, mask = K, pad = K + 1; output logits cover the K codes.
+
+With `sentence_condition`, the mean-pooled, unit-length text states (MiniLM's sentence embedding) are also
+projected and added to every token, as MoMask's condition token reaches every position: the content and
+style of a prompt are properties of the whole map, and a small model reading them only through
+cross-attention leaned on the surrounding tokens more than on the text. It is computed inside the graph
+from the same inputs, so the ONNX contract is unchanged; an all-zero text_mask (the unconditional rows)
+pools to zero and adds only the projection's bias, a learned null condition.
 """
 from __future__ import annotations
 
@@ -28,11 +35,19 @@ class MaskedConfig(JsonConfig):
     mlp_ratio: int = 4
     text_dim: int = 384
     dropout: float = 0.1
+    sentence_condition: bool = False
     name: str = ""
 
     @property
     def special_tokens(self) -> dict:
         return {"mask": self.codebook_size, "pad": self.codebook_size + 1}
+
+
+def sentence_embedding(text_states: torch.Tensor, text_mask: torch.Tensor) -> torch.Tensor:
+    """Mean of the states under text_mask, scaled to unit length (zero where the mask is all zero)."""
+    weights = text_mask.to(text_states.dtype)[:, :, None]
+    pooled = (text_states * weights).sum(1) / weights.sum(1).clamp_min(1.0)
+    return pooled / pooled.norm(dim=-1, keepdim=True).clamp_min(1e-6)
 
 
 class AxisBlock(nn.Module):
@@ -72,6 +87,7 @@ class MaskedTransformer(nn.Module):
         self.time_emb = nn.Embedding(cfg.max_tokens, cfg.d_model)
         self.column_emb = nn.Embedding(cfg.columns, cfg.d_model)
         self.text = TextMemory(cfg.text_dim, cfg.d_model)
+        self.sentence = nn.Linear(cfg.text_dim, cfg.d_model) if cfg.sentence_condition else None
         self.drop = nn.Dropout(cfg.dropout)
         self.blocks = nn.ModuleList(AxisBlock(cfg, "spatial" if i % 2 == 0 else "temporal")
                                     for i in range(cfg.layers))
@@ -94,6 +110,8 @@ class MaskedTransformer(nn.Module):
         time = torch.arange(n, device=tokens.device)
         column = torch.arange(c, device=tokens.device)
         x = self.tok_emb(tokens) + self.time_emb(time)[None, :, None] + self.column_emb(column)[None, None]
+        if self.sentence is not None:
+            x = x + self.sentence(sentence_embedding(text_states, text_mask))[:, None, None]
         x = self.drop(x)
         # temporal attention ignores padded time steps (a step is padding when its first column is pad)
         real = tokens[:, :, 0] != pad                                        # [B, N]
