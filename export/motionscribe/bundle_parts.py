@@ -37,13 +37,15 @@ def export_tokenizers(out_dir: Path, vqs: dict[str, MotionVQ]) -> list[dict]:
 
 def export_autoregressive(out_dir: Path, gen_id: str, title: str, tokenizer_id: str, model: ARTransformer,
                           defaults: dict) -> dict:
-    """generator_<id>.onnx (one decoding step with its key/value cache) and its manifest entry."""
+    """generator_<id>.onnx (one decoding step with its key/value cache), generator_<id>_text.onnx (the
+    prompt's cross-attention keys/values, once per generation) and their manifest entry."""
     cfg = model.config
-    onnx_file = onnx_export.export_ar_step(model, out_dir / f"generator_{gen_id}.onnx")
+    step_file, text_file = onnx_export.export_ar(model, out_dir / f"generator_{gen_id}.onnx",
+                                                 out_dir / f"generator_{gen_id}_text.onnx")
     return {"id": gen_id, "title": title, "kind": "autoregressive", "tokenizer": tokenizer_id,
             "special_tokens": cfg.special_tokens, "max_tokens": cfg.max_tokens,
-            "parameters": model.parameter_count(), "cache": ARStep(model).cache_info, "onnx": onnx_file,
-            "defaults": defaults}
+            "parameters": model.parameter_count(), "cache": ARStep(model).cache_info, "onnx": step_file,
+            "text_onnx": text_file, "defaults": defaults}
 
 
 def export_masked(out_dir: Path, gen_id: str, title: str, tokenizer_id: str, model: MaskedTransformer,

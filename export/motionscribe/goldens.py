@@ -192,7 +192,8 @@ def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str,
     guided = settings.guidance_scale != 1
     states, mask = text
     if gen["kind"] == "autoregressive":
-        step_fn = sampling.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], states, mask, gen["cache"], guided)
+        step_fn = sampling.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], sessions[gen["text_onnx"]["file"]],
+                                                 states, mask, gen["cache"], guided)
         tokens = sampling.generate_autoregressive(step_fn, codebook_size=tok["codebook_size"],
                                                   max_tokens=gen["max_tokens"], seed=seed, settings=settings,
                                                   n_tokens=n_tokens)
@@ -221,7 +222,7 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
     manifest = validate_bundle(bundle)
     files = [manifest["text_encoder"]["onnx"]["file"]]
     files += [t[k]["file"] for t in manifest["tokenizers"] for k in ("encoder", "decoder")]
-    files += [g[k]["file"] for g in manifest["generators"] for k in ("onnx", "length_estimator") if k in g]
+    files += [g[k]["file"] for g in manifest["generators"] for k in ("onnx", "text_onnx", "length_estimator") if k in g]
     sessions = {f: session(bundle / f) for f in files}
 
     te = manifest["text_encoder"]
@@ -255,7 +256,8 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
         k = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])["codebook_size"]
         if gen["kind"] == "autoregressive":
             fed = [gen["special_tokens"]["begin"], 3, k - 1, 0]
-            step_fn = sampling.OrtAutoregressiveStep(sess, token_states, attention_mask, gen["cache"], guided=True)
+            step_fn = sampling.OrtAutoregressiveStep(sess, sessions[gen["text_onnx"]["file"]], token_states,
+                                                     attention_mask, gen["cache"], guided=True)
             entry["ar_steps"] = {"batch_rows": ["cond", "uncond (all-zero text_mask)"], "tokens": fed,
                                  "logits": [tensor_json(step_fn(t, s)) for s, t in enumerate(fed)]}
         else:

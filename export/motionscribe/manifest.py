@@ -23,8 +23,9 @@ CONTRACT_IO = {
     "text_encoder": (["input_ids", "attention_mask"], ["token_states", "sentence_embedding"]),
     "tokenizer_encoder": (["motion"], ["tokens"]),
     "tokenizer_decoder": (["tokens"], ["motion"]),
-    "autoregressive": (["token", "step", "text_states", "text_mask", "cache_k", "cache_v"],
+    "autoregressive": (["token", "step", "cross_k", "cross_v", "memory_bias", "cache_k", "cache_v"],
                        ["logits", "cache_k_out", "cache_v_out"]),
+    "autoregressive_text": (["text_states", "text_mask"], ["cross_k", "cross_v", "memory_bias"]),
     "masked": (["tokens", "text_states", "text_mask"], ["logits"]),
     "length_estimator": (["sentence_embedding"], ["length_logits"]),
 }
@@ -126,8 +127,12 @@ def validate_manifest(manifest: dict) -> None:
             cache = gen.get("cache")
             if cache is None or cache["length"] != gen["max_tokens"] + 1:
                 raise BundleError(f"generator {gen['id']}: cache.length must be max_tokens + 1")
-        elif "cache" in gen:
-            raise BundleError(f"generator {gen['id']}: only autoregressive generators have a cache")
+            if "text_onnx" not in gen:
+                raise BundleError(f"generator {gen['id']}: an autoregressive generator needs text_onnx")
+        else:
+            for key in ("cache", "text_onnx"):
+                if key in gen:
+                    raise BundleError(f"generator {gen['id']}: only autoregressive generators have {key}")
 
 
 def _onnx_roles(manifest: dict):
@@ -137,6 +142,8 @@ def _onnx_roles(manifest: dict):
         yield f"tokenizers[{tok['id']}].decoder", "tokenizer_decoder", tok["decoder"]
     for gen in manifest["generators"]:
         yield f"generators[{gen['id']}].onnx", gen["kind"], gen["onnx"]
+        if "text_onnx" in gen:
+            yield f"generators[{gen['id']}].text_onnx", "autoregressive_text", gen["text_onnx"]
         if "length_estimator" in gen:
             yield f"generators[{gen['id']}].length_estimator", "length_estimator", gen["length_estimator"]
 

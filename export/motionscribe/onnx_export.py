@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from .manifest import onnx_entry
-from .models.ar.transformer import ARStep, ARTransformer
+from .models.ar.transformer import ARStep, ARTextKV, ARTransformer
 from .models.length_estimator import LengthEstimator
 from .models.mask_transformer.transformer import MaskedTransformer
 from .models.vq.base import DOWNSAMPLE, MotionVQ
@@ -115,7 +115,8 @@ def check_parity(module: nn.Module, path: Path, feeds: dict, tolerance: float = 
         if want.shape != have.shape:
             raise ParityError(f"{path.name}:{name.name} shape {have.shape} != torch {want.shape}")
         if want.dtype.kind == "f":
-            diff = float(np.abs(want - have).max()) if want.size else 0.0
+            with np.errstate(invalid="ignore"):   # equal infinities (a -inf attention bias) count as equal
+                diff = float(np.where(want == have, 0.0, np.abs(want - have)).max()) if want.size else 0.0
             if not diff <= tolerance:
                 raise ParityError(f"{path.name}:{name.name} max abs diff {diff:.3g} > {tolerance}")
         elif not np.array_equal(want, have):
@@ -182,28 +183,38 @@ def _check_encoder(vq: MotionVQ, path: Path, motion: np.ndarray, tolerance: floa
     return got
 
 
-def export_ar_step(model: ARTransformer, path: Path, seed: int = 0) -> dict:
+def export_ar(model: ARTransformer, step_path: Path, text_path: Path, seed: int = 0) -> tuple[dict, dict]:
+    """The autoregressive pair: the text graph (ARTextKV, once per generation) and the step graph (ARStep,
+    once per token), each checked against torch in ORT. Returns their manifest entries (step, text)."""
     model.eval()
-    step = ARStep(model)
+    step, text = ARStep(model), ARTextKV(model)
     cfg = model.config
+    states, mask = torch.zeros(1, 4, cfg.text_dim), torch.ones(1, 4, dtype=torch.long)
+    cross_axes = {1: "B", 3: "M"}
+    bias_axes = {0: "B", 3: "M"}
+    _export(text, (states, mask), text_path, ["text_states", "text_mask"], ["cross_k", "cross_v", "memory_bias"],
+            {"text_states": {0: "B", 1: "L"}, "text_mask": {0: "B", 1: "L"}, "cross_k": cross_axes,
+             "cross_v": cross_axes, "memory_bias": bias_axes})
+    cross_k, cross_v, bias = text(states, mask)
     cache_k, cache_v = step.empty_cache(1)
     args = (torch.full((1, 1), cfg.special_tokens["begin"], dtype=torch.long), torch.zeros(1, dtype=torch.long),
-            torch.zeros(1, 4, cfg.text_dim), torch.ones(1, 4, dtype=torch.long), cache_k, cache_v)
+            cross_k, cross_v, bias, cache_k, cache_v)
     cache_axes = {1: "B"}
-    _export(step, args, path, ["token", "step", "text_states", "text_mask", "cache_k", "cache_v"],
+    _export(step, args, step_path, ["token", "step", "cross_k", "cross_v", "memory_bias", "cache_k", "cache_v"],
             ["logits", "cache_k_out", "cache_v_out"],
-            {"token": {0: "B"}, "text_states": {0: "B", 1: "L"}, "text_mask": {0: "B", 1: "L"},
+            {"token": {0: "B"}, "cross_k": cross_axes, "cross_v": cross_axes, "memory_bias": bias_axes,
              "cache_k": cache_axes, "cache_v": cache_axes, "logits": {0: "B"},
              "cache_k_out": cache_axes, "cache_v_out": cache_axes})
     rng = np.random.default_rng(seed)
     _, mask, states = _text_feeds(rng, 2, 7, cfg.text_dim)
+    cross_k, cross_v, bias = check_parity(text, text_path, {"text_states": states, "text_mask": mask})
     shape = (cfg.layers, 2) + step.cache_shape[1:]
     feeds = {"token": rng.integers(0, cfg.codebook_size, (2, 1)).astype(np.int64),
-             "step": np.array([3], np.int64), "text_states": states, "text_mask": mask,
+             "step": np.array([3], np.int64), "cross_k": cross_k, "cross_v": cross_v, "memory_bias": bias,
              "cache_k": rng.normal(0, 1, shape).astype(np.float32),
              "cache_v": rng.normal(0, 1, shape).astype(np.float32)}
-    check_parity(step, path, feeds)
-    return onnx_entry(path)
+    check_parity(step, step_path, feeds)
+    return onnx_entry(step_path), onnx_entry(text_path)
 
 
 def export_masked(model: MaskedTransformer, path: Path, seed: int = 0) -> dict:

@@ -238,23 +238,27 @@ def _guided_text(text_states: np.ndarray, text_mask: np.ndarray, guided: bool):
 
 
 class OrtAutoregressiveStep:
-    """step_fn over an ONNX Runtime session of the autoregressive step graph, holding the KV cache."""
+    """step_fn over ONNX Runtime sessions of the autoregressive pair: the text graph runs once here, the
+    step graph at every call, holding the KV cache."""
 
-    def __init__(self, session, text_states, text_mask, cache: dict, guided: bool):
+    def __init__(self, session, text_session, text_states, text_mask, cache: dict, guided: bool):
         self.session = session
-        self.text_states, self.text_mask = _guided_text(text_states, text_mask, guided)
-        rows = self.text_states.shape[0]
+        states, mask = _guided_text(text_states, text_mask, guided)
+        self.cross_k, self.cross_v, self.memory_bias = text_session.run(
+            None, {"text_states": states, "text_mask": mask})
+        rows = states.shape[0]
         shape = (cache["layers"], rows, cache["heads"], cache["length"], cache["head_dim"])
         self.cache_k = np.zeros(shape, np.float32)
         self.cache_v = np.zeros(shape, np.float32)
 
     def __call__(self, token: int, step: int) -> np.ndarray:
-        rows = self.text_states.shape[0]
+        rows = self.cache_k.shape[1]
         logits, self.cache_k, self.cache_v = self.session.run(None, {
             "token": np.full((rows, 1), token, np.int64),
             "step": np.array([step], np.int64),
-            "text_states": self.text_states,
-            "text_mask": self.text_mask,
+            "cross_k": self.cross_k,
+            "cross_v": self.cross_v,
+            "memory_bias": self.memory_bias,
             "cache_k": self.cache_k,
             "cache_v": self.cache_v,
         })
@@ -277,28 +281,30 @@ class OrtMaskedModel:
 
 
 class TorchAutoregressiveStep:
-    """step_fn over a torch `ARStep` module (models/ar/transformer.py), same I/O as the ONNX graph."""
+    """step_fn over the torch modules the ONNX pair is exported from (`ARTextKV` once, then `ARStep`;
+    models/ar/transformer.py), same I/O as the graphs."""
 
-    def __init__(self, ar_step, text_states, text_mask, guided: bool):
+    def __init__(self, ar_step, text_kv, text_states, text_mask, guided: bool):
         import torch
 
         self.torch = torch
         self.module = ar_step
         states, mask = _guided_text(text_states, text_mask, guided)
         param = next(ar_step.parameters())
-        self.text_states = torch.as_tensor(states, device=param.device)
-        self.text_mask = torch.as_tensor(mask, device=param.device)
+        with torch.no_grad():
+            self.cross = text_kv(torch.as_tensor(states, device=param.device),
+                                 torch.as_tensor(mask, device=param.device))
         self.cache_k, self.cache_v = ar_step.empty_cache(states.shape[0], device=param.device)
 
     def __call__(self, token: int, step: int) -> np.ndarray:
         torch = self.torch
-        rows = self.text_states.shape[0]
-        device = self.text_states.device
+        rows = self.cache_k.shape[1]
+        device = self.cache_k.device
         with torch.no_grad():
             logits, self.cache_k, self.cache_v = self.module(
                 torch.full((rows, 1), token, dtype=torch.long, device=device),
                 torch.tensor([step], dtype=torch.long, device=device),
-                self.text_states, self.text_mask, self.cache_k, self.cache_v)
+                *self.cross, self.cache_k, self.cache_v)
         return logits.float().cpu().numpy()
 
 

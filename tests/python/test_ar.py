@@ -3,6 +3,7 @@ import torch
 
 from motionscribe.models import config_path
 from motionscribe.models.ar import ARConfig, ARStep, ARTransformer, make_ar_batch
+from motionscribe.models.ar.transformer import ARTextKV
 
 
 @pytest.fixture
@@ -27,8 +28,9 @@ def _run_cached(model, seq, states, mask, step_offset=0):
     ck, cv = step.empty_cache(seq.shape[0])
     out = []
     with torch.no_grad():
+        cross = ARTextKV(model)(states, mask)
         for s in range(seq.shape[1]):
-            logits, ck, cv = step(seq[:, s:s + 1], torch.tensor([s + step_offset]), states, mask, ck, cv)
+            logits, ck, cv = step(seq[:, s:s + 1], torch.tensor([s + step_offset]), *cross, ck, cv)
             out.append(logits)
     return torch.stack(out, 1)
 
@@ -64,8 +66,9 @@ def test_stale_cache_slots_beyond_step_are_ignored(model):
     token = torch.full((2, 1), model.config.special_tokens["begin"])
     ck, cv = step.empty_cache(2)
     with torch.no_grad():
-        a, _, _ = step(token, torch.tensor([0]), states, mask, ck, cv)
-        b, k_out, _ = step(token, torch.tensor([0]), states, mask, torch.randn_like(ck) * 10, torch.randn_like(cv))
+        cross = ARTextKV(model)(states, mask)
+        a, _, _ = step(token, torch.tensor([0]), *cross, ck, cv)
+        b, k_out, _ = step(token, torch.tensor([0]), *cross, torch.randn_like(ck) * 10, torch.randn_like(cv))
     torch.testing.assert_close(a, b, atol=1e-6, rtol=0)
     assert k_out.shape == ck.shape
 

@@ -35,7 +35,8 @@ def test_committed_fixture_bundle_validates():
 def test_onnx_entry_reads_the_graph():
     entry = onnx_entry(DEFAULT_OUT / "generator_ar_conv2d.onnx")
     assert entry["opset"] == 17
-    assert [t["name"] for t in entry["inputs"]] == ["token", "step", "text_states", "text_mask", "cache_k", "cache_v"]
+    assert [t["name"] for t in entry["inputs"]] == ["token", "step", "cross_k", "cross_v", "memory_bias", "cache_k",
+                                                    "cache_v"]
     assert entry["inputs"][0] == {"name": "token", "dtype": "int64", "shape": ["B", 1]}
     assert entry["outputs"][1]["shape"][1] == "B"
 
@@ -56,6 +57,15 @@ def test_schema_rejects_bad_manifests(manifest):
     bad = copy.deepcopy(manifest)
     bad["generators"][0]["cache"]["length"] += 1
     with pytest.raises(BundleError, match="cache.length"):
+        validate_manifest(bad)
+    bad = copy.deepcopy(manifest)
+    del bad["generators"][0]["text_onnx"]
+    with pytest.raises(BundleError, match="needs text_onnx"):
+        validate_manifest(bad)
+    bad = copy.deepcopy(manifest)
+    masked = next(g for g in bad["generators"] if g["kind"] == "masked")
+    masked["text_onnx"] = bad["generators"][0]["text_onnx"]
+    with pytest.raises(BundleError, match="only autoregressive generators have text_onnx"):
         validate_manifest(bad)
 
 

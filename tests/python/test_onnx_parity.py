@@ -52,24 +52,39 @@ def test_ar_step_export_chains_like_the_full_forward(tmp_path):
     cfg = ARConfig.load(config_path("ar_tiny"))
     cfg.max_tokens = 8
     model = ARTransformer(cfg).eval()
-    entry = onnx_export.export_ar_step(model, tmp_path / "ar.onnx")
+    entry, text_entry = onnx_export.export_ar(model, tmp_path / "ar.onnx", tmp_path / "ar_text.onnx")
     assert _names(entry) == tuple(CONTRACT_IO["autoregressive"])
-    assert entry["inputs"][4]["shape"] == [cfg.layers, "B", cfg.heads, cfg.max_tokens + 1, cfg.d_model // cfg.heads]
+    assert _names(text_entry) == tuple(CONTRACT_IO["autoregressive_text"])
+    assert entry["inputs"][5]["shape"] == [cfg.layers, "B", cfg.heads, cfg.max_tokens + 1, cfg.d_model // cfg.heads]
     assert entry["outputs"][0]["shape"] == ["B", cfg.codebook_size + 3]
     sess = onnx_export.session(tmp_path / "ar.onnx")
     states = np.random.default_rng(0).normal(size=(2, 3, 384)).astype(np.float32)
     mask = np.array([[1, 1, 0], [0, 0, 0]], np.int64)
+    cross_k, cross_v, bias = onnx_export.session(tmp_path / "ar_text.onnx").run(
+        None, {"text_states": states, "text_mask": mask})
+    assert cross_k.shape == (cfg.layers, 2, cfg.heads, 4, cfg.d_model // cfg.heads)
     seq = np.random.default_rng(1).integers(0, cfg.codebook_size, (2, cfg.max_tokens + 1))
     seq[:, 0] = cfg.special_tokens["begin"]
     ck, cv = (np.zeros((cfg.layers, 2) + ARStep(model).cache_shape[1:], np.float32) for _ in range(2))
     steps = []
     for s in range(seq.shape[1]):
-        logits, ck, cv = sess.run(None, {"token": seq[:, s:s + 1], "step": np.array([s]), "text_states": states,
-                                         "text_mask": mask, "cache_k": ck, "cache_v": cv})
+        logits, ck, cv = sess.run(None, {"token": seq[:, s:s + 1], "step": np.array([s]), "cross_k": cross_k,
+                                         "cross_v": cross_v, "memory_bias": bias, "cache_k": ck, "cache_v": cv})
         steps.append(logits)
     with torch.no_grad():
         full = model(torch.from_numpy(seq), torch.from_numpy(states), torch.from_numpy(mask))["logits"].numpy()
     assert np.abs(np.stack(steps, 1) - full).max() <= 1e-4
+
+
+def test_ar_step_graph_has_no_shape_arithmetic(tmp_path):
+    """The step runs 49 times per generation and each WASM node costs a fixed overhead: the step graph must
+    not compute reshape targets from runtime shapes (the text graph, run once, may)."""
+    import onnx
+
+    model = ARTransformer(ARConfig.load(config_path("ar_tiny"))).eval()
+    onnx_export.export_ar(model, tmp_path / "ar.onnx", tmp_path / "ar_text.onnx")
+    ops = {n.op_type for n in onnx.load(str(tmp_path / "ar.onnx")).graph.node}
+    assert "MatMul" in ops and not ops & {"Shape", "ConstantOfShape"}
 
 
 def test_masked_and_length_export(tmp_path):

@@ -248,7 +248,7 @@ def test_ar_trains_resumes_and_exports(ws, tmp_path):
     assert final["special_tokens"] == {"end": 32, "begin": 33, "pad": 34} and final["tokenizer"] == "vq_conv2d_tiny"
     model = ARTransformer(ARConfig.from_dict(final["config"]))
     model.load_state_dict(final["model"])
-    onnx_export.export_ar_step(model, tmp_path / "ar.onnx")
+    onnx_export.export_ar(model, tmp_path / "ar.onnx", tmp_path / "ar_text.onnx")
 
 
 def test_masked_trains_resumes_and_exports(ws, tmp_path):

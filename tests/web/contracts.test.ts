@@ -52,7 +52,7 @@ function minimalManifest(): Manifest {
     tokenizers: [{ id: 'vq', kind: 'conv1d', codebook_size: 6, downsample: 4, columns: 1, encoder: onnx('enc.onnx'), decoder: onnx('dec.onnx') }],
     generators: [{
       id: 'ar', title: 'AR', kind: 'autoregressive', tokenizer: 'vq', special_tokens: { end: 6, begin: 7, pad: 8 },
-      max_tokens: 10, cache: { layers: 1, heads: 1, length: 11, head_dim: 4 }, onnx: onnx('ar.onnx'), defaults: {},
+      max_tokens: 10, cache: { layers: 1, heads: 1, length: 11, head_dim: 4 }, onnx: onnx('ar.onnx'), text_onnx: onnx('ar_text.onnx'), defaults: {},
     }],
     provenance: { data: 'random', licence: 'CC0', commercial_use: true },
   };
@@ -120,6 +120,17 @@ describe('manifest validation', () => {
     expect(message).toContain('special_tokens.end = 3 collides with codes 0..5');
     expect(message).toContain('missing special_tokens.pad');
     expect(message).toContain('cache.length 10 is less than max_tokens + 1 (11)');
+  });
+
+  it('requires the text graph of an autoregressive generator and refuses it on a masked one', () => {
+    const ar = minimalManifest();
+    delete ar.generators[0].text_onnx;
+    expect(rejection(ar)).toContain('is autoregressive but has no "text_onnx"');
+    const masked = minimalManifest();
+    masked.tokenizers[0] = { ...masked.tokenizers[0], kind: 'joint2d', columns: 2, joint_groups: [[0], [1]] } as never;
+    masked.generators[0] = { ...masked.generators[0], kind: 'masked', special_tokens: { mask: 6, pad: 7 } };
+    delete masked.generators[0].cache;
+    expect(rejection(masked)).toContain('is masked but has a "text_onnx" (autoregressive only)');
   });
 
   it('reports missing files and wrong sizes by role and name', async () => {

@@ -98,7 +98,7 @@ describe.each(BUNDLES)('bundle $id', (bundle) => {
         const steps = g.ar_steps;
         it(`${g.id}: guided autoregressive steps with the key/value cache`, async () => {
           const generator = (await engine.generator(g.id)) as AutoregressiveGenerator;
-          const step = generator.stepper(goldenText(), true);
+          const step = await generator.stepper(goldenText(), true);
           for (const [s, token] of steps.tokens.entries()) {
             expectClose(await step(token, s), steps.logits[s], `${g.id} step ${s} logits`);
           }

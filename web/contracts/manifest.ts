@@ -21,7 +21,8 @@ export interface GeneratorSpec {
   id: string; title: string; kind: 'autoregressive' | 'masked'; tokenizer: string;
   special_tokens: Record<string, number>; max_tokens: number; parameters?: number;
   cache?: { layers: number; heads: number; length: number; head_dim: number };
-  onnx: OnnxFile; length_estimator?: OnnxFile; defaults: GeneratorDefaults;
+  /** autoregressive: the step graph; text_onnx: the text graph run once per generation (contracts/README.md). */
+  onnx: OnnxFile; text_onnx?: OnnxFile; length_estimator?: OnnxFile; defaults: GeneratorDefaults;
 }
 export interface Manifest {
   schema_version: 1; id: string; title: string; description?: string; fixture?: boolean; skeleton: 'coco18';
@@ -97,7 +98,11 @@ function crossFieldProblems(m: Manifest): string[] {
       else if (g.cache.length < g.max_tokens + 1) {
         problems.push(`${at} cache.length ${g.cache.length} is less than max_tokens + 1 (${g.max_tokens + 1})`);
       }
+      if (!g.text_onnx) problems.push(`${at} is autoregressive but has no "text_onnx"`);
       if (tokenizer.columns !== 1) problems.push(`${at} is autoregressive but its tokenizer has ${tokenizer.columns} columns`);
+    } else {
+      if (g.cache) problems.push(`${at} is masked but has a "cache" (autoregressive only)`);
+      if (g.text_onnx) problems.push(`${at} is masked but has a "text_onnx" (autoregressive only)`);
     }
   });
   return problems;
@@ -118,6 +123,7 @@ export function bundleFiles(m: Manifest): BundleFile[] {
   }
   for (const g of m.generators) {
     files.push({ role: `generator "${g.id}"`, file: g.onnx.file, bytes: g.onnx.bytes });
+    if (g.text_onnx) files.push({ role: `generator "${g.id}" text graph`, file: g.text_onnx.file, bytes: g.text_onnx.bytes });
     if (g.length_estimator) {
       files.push({ role: `generator "${g.id}" length estimator`, file: g.length_estimator.file, bytes: g.length_estimator.bytes });
     }

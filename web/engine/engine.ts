@@ -1,7 +1,7 @@
 // The engine: one model bundle, loaded from its manifest, turned into text -> COCO-18 motion.
 import { loadManifest, type GeneratorSpec, type Manifest } from '../contracts/manifest';
 import { JOINT_NAMES } from '../contracts/skeleton';
-import { AUTOREGRESSIVE_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
+import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
@@ -162,7 +162,11 @@ export class Engine {
       pending = (async (): Promise<Generator> => {
         await this.tokenizer(spec.tokenizer);
         if (spec.kind === 'autoregressive') {
-          return new AutoregressiveGenerator(spec, tokenizerSpec, await this.session(spec.onnx, role, AUTOREGRESSIVE_IO));
+          const [step, text] = await Promise.all([
+            this.session(spec.onnx, role, AUTOREGRESSIVE_IO),
+            this.session(spec.text_onnx!, `${role} text graph`, AUTOREGRESSIVE_TEXT_IO),
+          ]);
+          return new AutoregressiveGenerator(spec, tokenizerSpec, step, text);
         }
         const [session, lengthEstimator] = await Promise.all([
           this.session(spec.onnx, role, MASKED_IO),

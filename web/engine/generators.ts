@@ -5,9 +5,10 @@ import { argmax, sampleAutoregressive, sampleMasked, type Logits, type Rng, type
 import type { TextCondition } from './text';
 
 export const AUTOREGRESSIVE_IO = {
-  inputs: ['token', 'step', 'text_states', 'text_mask', 'cache_k', 'cache_v'],
+  inputs: ['token', 'step', 'cross_k', 'cross_v', 'memory_bias', 'cache_k', 'cache_v'],
   outputs: ['logits', 'cache_k_out', 'cache_v_out'],
 } as const;
+export const AUTOREGRESSIVE_TEXT_IO = { inputs: ['text_states', 'text_mask'], outputs: ['cross_k', 'cross_v', 'memory_bias'] } as const;
 export const MASKED_IO = { inputs: ['tokens', 'text_states', 'text_mask'], outputs: ['logits'] } as const;
 export const LENGTH_ESTIMATOR_IO = { inputs: ['sentence_embedding'], outputs: ['length_logits'] } as const;
 
@@ -38,17 +39,25 @@ export interface StepTrace {
 
 export class AutoregressiveGenerator {
   readonly kind = 'autoregressive';
-  constructor(readonly spec: GeneratorSpec, readonly tokenizer: TokenizerSpec, private readonly session: ort.InferenceSession) {}
+  constructor(
+    readonly spec: GeneratorSpec,
+    readonly tokenizer: TokenizerSpec,
+    private readonly session: ort.InferenceSession,
+    private readonly textSession: ort.InferenceSession,
+  ) {}
 
-  /** The step function of one generation: owns its key/value cache; call with s = 0, 1, 2, ... in order. */
-  stepper(text: TextCondition, guided: boolean): (token: number, s: number) => Promise<Float32Array> {
+  /**
+   * The step function of one generation: runs the text graph once, then owns its key/value cache; call
+   * with s = 0, 1, 2, ... in order.
+   */
+  async stepper(text: TextCondition, guided: boolean): Promise<(token: number, s: number) => Promise<Float32Array>> {
     const cache = this.spec.cache!;
     const B = guided ? 2 : 1;
     const cacheDims = [cache.layers, B, cache.heads, cache.length, cache.head_dim];
     const cacheSize = cacheDims.reduce((a, b) => a * b, 1);
     let cacheK = float32Tensor(new Float32Array(cacheSize), cacheDims);
     let cacheV = float32Tensor(new Float32Array(cacheSize), cacheDims);
-    const textInputs = textBatch(text, guided);
+    const { cross_k, cross_v, memory_bias } = await this.textSession.run(textBatch(text, guided));
     let expected = 0;
     return async (token, s) => {
       if (s !== expected) throw new Error(`Autoregressive steps must run in order: expected step ${expected}, got ${s}`);
@@ -56,7 +65,9 @@ export class AutoregressiveGenerator {
       const out = await this.session.run({
         token: int64Tensor(new Array<number>(B).fill(token), [B, 1]),
         step: int64Tensor([s], [1]),
-        ...textInputs,
+        cross_k,
+        cross_v,
+        memory_bias,
         cache_k: cacheK,
         cache_v: cacheV,
       });
@@ -69,7 +80,7 @@ export class AutoregressiveGenerator {
   /** Codes for a fixed `length` of tokens, or until `end` when length is null. */
   async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
     const guided = opts.guidance !== 1;
-    const step = this.stepper(text, guided);
+    const step = await this.stepper(text, guided);
     const special = this.spec.special_tokens;
     const total = length ?? this.spec.max_tokens;
     const codes = await sampleAutoregressive(

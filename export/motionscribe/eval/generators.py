@@ -24,7 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 
-from ..models.ar.transformer import ARStep, ARTransformer
+from ..models.ar.transformer import ARStep, ARTextKV, ARTransformer
 from ..models.attention import attend
 from ..models.length_estimator import LengthEstimator
 from ..models.mask_transformer.transformer import MaskedTransformer
@@ -184,16 +184,17 @@ class TextCachedStep:
 
 
 class ExportStep:
-    """The exported graph's module itself (ARStep: text recomputed at every step); slower, kept to check
-    TextCachedStep against and as an option."""
+    """The exported graphs' modules themselves (ARTextKV once, then ARStep, which rewrites the whole cache
+    each step); slower, kept to check TextCachedStep against and as an option."""
 
     def __init__(self, step: ARStep, text_states: torch.Tensor, text_mask: torch.Tensor):
-        self.step, self.text_states, self.text_mask = step, text_states, text_mask
+        self.step = step
+        self.cross = ARTextKV(step.model)(text_states, text_mask)
         self.cache_k, self.cache_v = step.empty_cache(text_states.shape[0], device=text_states.device)
 
     def __call__(self, token: torch.Tensor, step: int) -> torch.Tensor:
         logits, self.cache_k, self.cache_v = self.step(token, torch.tensor([step], device=token.device),
-                                                       self.text_states, self.text_mask, self.cache_k, self.cache_v)
+                                                       *self.cross, self.cache_k, self.cache_v)
         return logits
 
 

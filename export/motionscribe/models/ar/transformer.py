@@ -1,11 +1,15 @@
 """Autoregressive motion-token decoder (GPT-style, pre-LN) with cross-attention to the text.
 
 Sequence: [begin, c_0, ..., c_{n-1}] in, [c_0, ..., c_{n-1}, end] out; vocabulary K + 3 (end = K,
-begin = K + 1, pad = K + 2). `ARStep` is the export wrapper: one token per call with a fixed-size
-key/value cache, exactly the contract's autoregressive step graph.
+begin = K + 1, pad = K + 2). The browser decodes with two exported graphs, the contract's autoregressive
+pair: `ARTextKV` turns the prompt into every layer's cross-attention keys/values once per generation, and
+`ARStep` decodes one token per call with a fixed-size key/value cache. The step graph's shapes are static
+but for the batch (reshapes by -1, no Shape/Gather chains), because in WASM each of a graph's nodes costs
+a fixed few microseconds and the step runs 49 times.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
@@ -116,8 +120,30 @@ def make_ar_batch(codes: list[torch.Tensor], cfg: ARConfig, device=None):
     return inputs, targets
 
 
+class ARTextKV(nn.Module):
+    """The prompt's side of every layer's cross-attention, computed once per generation.
+
+    text_states [B, L, H], text_mask [B, L] -> cross_k, cross_v [layers, B, heads, 1 + L, head_dim] (slot 0 is
+    the text memory's null slot) and memory_bias [B, 1, 1, 1 + L]: 0 where attended, -inf where not."""
+
+    def __init__(self, model: ARTransformer):
+        super().__init__()
+        self.model = model
+
+    def forward(self, text_states, text_mask):
+        memory, allowed = self.model.text(text_states, text_mask)
+        keys, values = [], []
+        for block in self.model.blocks:
+            attn = block.cross_attn
+            keys.append(attn.split(attn.k(memory)))
+            values.append(attn.split(attn.v(memory)))
+        bias = torch.zeros(allowed.shape, dtype=memory.dtype, device=memory.device).masked_fill(~allowed, float("-inf"))
+        return torch.stack(keys), torch.stack(values), bias
+
+
 class ARStep(nn.Module):
-    """One decoding step with a fixed-size KV cache [layers, B, heads, max_tokens + 1, head_dim].
+    """One decoding step with a fixed-size KV cache [layers, B, heads, max_tokens + 1, head_dim], reading the
+    prompt through ARTextKV's outputs.
 
     The new key/value is blended into cache position `step` with a one-hot mask (exact: x*1 + c*0), and
     self-attention sees cache positions <= step only, so stale or zero slots never matter.
@@ -139,24 +165,33 @@ class ARStep(nn.Module):
         zeros = torch.zeros(layers, batch, heads, length, head_dim, device=device)
         return zeros, zeros.clone()
 
-    def forward(self, token, step, text_states, text_mask, cache_k, cache_v):
+    def _heads(self, x):   # [B, 1, d] -> [B, heads, 1, head_dim], with constant reshape shapes
+        _, heads, _, head_dim = self.cache_shape
+        return x.reshape(-1, 1, heads, head_dim).transpose(1, 2)
+
+    def _merge(self, x):   # [B, heads, 1, head_dim] -> [B, 1, d]
+        return x.transpose(1, 2).reshape(-1, 1, self.model.config.d_model)
+
+    def forward(self, token, step, cross_k, cross_v, memory_bias, cache_k, cache_v):
         m = self.model
         length = self.cache_shape[2]
         slots = torch.arange(length, device=token.device)
         write = (slots == step).to(cache_k.dtype)[None, None, :, None]       # [1, 1, Lc, 1]
         visible = (slots <= step)[None, None, None, :]                        # [1, 1, 1, Lc]
         x = m.tok_emb(token) + m.pos_emb(step)[None]                          # [B, 1, d]
-        memory, memory_allowed = m.text(text_states, text_mask)
         keys, values = [], []
         for i, block in enumerate(m.blocks):
             attn = block.self_attn
             h = block.ln_self(x)
-            k = cache_k[i] * (1.0 - write) + attn.split(attn.k(h)) * write    # [B, H, Lc, hd]
-            v = cache_v[i] * (1.0 - write) + attn.split(attn.v(h)) * write
+            k = cache_k[i] * (1.0 - write) + self._heads(attn.k(h)) * write   # [B, H, Lc, hd]
+            v = cache_v[i] * (1.0 - write) + self._heads(attn.v(h)) * write
             keys.append(k)
             values.append(v)
-            x = x + attn.out(attn.merge(attend(attn.split(attn.q(h)), k, v, visible)))
-            x = x + block.cross_attn(block.ln_cross(x), memory, memory_allowed)
+            x = x + attn.out(self._merge(attend(self._heads(attn.q(h)), k, v, visible)))
+            cross = block.cross_attn
+            q = self._heads(cross.q(block.ln_cross(x)))
+            scores = (q @ cross_k[i].transpose(-1, -2)) * (1.0 / math.sqrt(q.shape[-1])) + memory_bias
+            x = x + cross.out(self._merge(scores.softmax(-1) @ cross_v[i]))
             x = x + block.mlp(block.ln_mlp(x))
         logits = m.head(m.ln_out(x))[:, 0]
         return logits, torch.stack(keys), torch.stack(values)
