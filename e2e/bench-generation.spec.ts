@@ -1,0 +1,61 @@
+// Browser speed benchmark (opt-in: BENCH=1 [MODELS=bandai] npx playwright test e2e/bench-generation.spec.ts,
+// or `npm run bench:browser`). For every generator of the bundle it times token generation for
+// export/configs/browser_budgets.json's duration with the generator's default sampling, as the app runs it
+// (Web Worker, WASM, cross-origin isolated), and writes export/results/browser_speed.json.
+import { readFileSync, writeFileSync } from 'node:fs';
+import os from 'node:os';
+import { expect, test } from '@playwright/test';
+
+test.skip(!process.env.BENCH, 'set BENCH=1 to run the browser speed benchmark');
+
+const config = JSON.parse(readFileSync('export/configs/browser_budgets.json', 'utf8')) as { seconds: number; runs: number };
+const models = process.env.MODELS ?? 'bandai';
+const STATUS = /Generated (.+?) in (\d+) ms \(text (\d+), tokens (\d+), decode (\d+)\)/;
+
+function median(values: number[]): number {
+  const sorted = [...values].sort((a, b) => a - b);
+  const mid = Math.floor(sorted.length / 2);
+  return sorted.length % 2 ? sorted[mid] : (sorted[mid - 1] + sorted[mid]) / 2;
+}
+
+test('generation time per generator in the browser', async ({ page }) => {
+  test.setTimeout(600_000);
+  const loadBefore = os.loadavg()[0];
+  await page.goto(`/?models=${models}`);
+  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible({ timeout: 120_000 });
+  const browser = await page.evaluate(() => ({ isolated: globalThis.crossOriginIsolated, cores: navigator.hardwareConcurrency }));
+  const manifest = await (await page.request.get(`/models/${models}/manifest.json`)).json();
+  const rows = [];
+  for (const gen of manifest.generators as { id: string; kind: string; defaults: Record<string, number> }[]) {
+    await page.getByLabel('Generator').selectOption(gen.id);
+    await page.getByRole('radio').nth(1).check();
+    await page.getByLabel('Seconds').fill(String(config.seconds));
+    await page.getByLabel('Describe a motion').fill('a person walks forward happily');
+    const runs: { tokens_ms: number; text_ms: number; decode_ms: number; total_ms: number }[] = [];
+    for (let i = 0; i <= config.runs; i++) {         // run 0 warms the sessions up and is not counted
+      await page.getByLabel('Seed').fill(String(100 + i));
+      const before = await page.getByTestId('status').textContent();
+      await page.getByRole('button', { name: 'Generate' }).click();
+      let text = '';
+      await expect.poll(async () => {
+        if (await page.getByTestId('error').isVisible()) throw new Error(`Generation failed: ${await page.getByTestId('error').textContent()}`);
+        text = (await page.getByTestId('status').textContent()) ?? '';
+        return text !== before && STATUS.test(text);
+      }, { timeout: 120_000 }).toBe(true);
+      const m = STATUS.exec(text)!;
+      if (i > 0) runs.push({ total_ms: +m[2], text_ms: +m[3], tokens_ms: +m[4], decode_ms: +m[5] });
+      await page.getByLabel('Describe a motion').fill(`a person walks forward happily ${i}`);  // a new prompt: no cache hit
+    }
+    rows.push({
+      generator: gen.id, kind: gen.kind, defaults: gen.defaults, runs,
+      median_tokens_ms: median(runs.map((r) => r.tokens_ms)), median_total_ms: median(runs.map((r) => r.total_ms)),
+    });
+  }
+  const result = {
+    bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
+    host: { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] },
+    measured_at: new Date().toISOString(), rows,
+  };
+  writeFileSync('export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);
+  expect(rows.length).toBe(manifest.generators.length);
+});
