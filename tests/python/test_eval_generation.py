@@ -348,6 +348,53 @@ def test_tables_render_from_the_results_file(results, tmp_path):
     assert f"{fid['mean']:.3f} ± {fid['ci95']:.3f}" in table
 
 
+def test_rows_run_apart_merge_into_one_results_file(ws, results, tmp_path):
+    full, _, path = results
+    out = tmp_path / "merged.json"
+    out.write_text(path.read_text())
+    doc = generation.run(_config(ws), data=ws["data"], evaluator=ws["evaluator"], out=out, table=None,
+                         rows=["retrieval", "real"], text_encoder=hashed_encoder, merge=True, log=lambda _: None)
+    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "masked", "retrieval"]
+    kept = {r["key"]: r for r in full["rows"]}
+    assert doc["rows"][1] == kept["ar_conv1d"] and doc["rows"][2] == kept["masked"]
+    assert doc["run"]["rows"] == ["real", "retrieval"]
+    assert [m["rows"] for m in doc["run"]["merged"]] == [["ar_conv1d", "masked"]]
+    other = json.loads(path.read_text())
+    other["protocol"]["repeats"] += 1
+    out.write_text(json.dumps(other))
+    with pytest.raises(SystemExit, match="differ in protocol"):
+        generation.run(_config(ws), data=ws["data"], evaluator=ws["evaluator"], out=out, table=None, rows=["real"],
+                       text_encoder=hashed_encoder, merge=True, log=lambda _: None)
+
+
+def test_sampling_sweep_scores_every_setting_and_picks_by_the_rule(ws, tmp_path):
+    from motionscribe.eval import sweep
+
+    config = _config(ws)
+    plan = {"split": "test", "protocol": {"repeats": 1, "mm_texts": 2, "mm_generations": 2, "mm_pairs": 1},
+            "diversity_tolerance": 0.15, "rows": {"ar_conv1d": {"grid": {"guidance_scale": [1.0, 3.0], "top_p": [0.9]}}}}
+    out = tmp_path / "sweep.json"
+    doc = sweep.run(plan, config, data=ws["data"], evaluator=ws["evaluator"], out=out, text_encoder=hashed_encoder,
+                    log=lambda _: None)
+    row = doc["rows"]["ar_conv1d"]
+    assert [s["setting"] for s in row["settings"]] == [{"guidance_scale": 1.0, "top_p": 0.9},
+                                                        {"guidance_scale": 3.0, "top_p": 0.9}]
+    assert all(s["sampling"]["top_p"] == 0.9 for s in row["settings"])
+    best = sweep.pick(row["settings"], doc["real"]["diversity"], 0.15)
+    assert row["picked"] == (best["setting"] if best else None)
+    assert "| guidance_scale 3.0, top_p 0.9 |" in sweep.markdown(json.loads(out.read_text()))
+
+
+def test_the_sweep_pick_is_the_best_top3_with_diversity_near_real():
+    from motionscribe.eval.sweep import pick
+
+    rows = [{"setting": {"g": g}, "metrics": {"r_precision_top3": r, "diversity": d}}
+            for g, r, d in ((1, 0.80, 1.0), (2, 0.90, 0.80), (3, 0.85, 1.10), (4, 0.85, 0.95))]
+    assert pick(rows, real_diversity=1.0, tolerance=0.15)["setting"] == {"g": 3}   # g=2 collapsed (-20 %)
+    assert pick(rows, real_diversity=1.0, tolerance=0.25)["setting"] == {"g": 2}
+    assert pick(rows[1:2], real_diversity=1.0, tolerance=0.15) is None
+
+
 def test_missing_checkpoints_stop_the_run_unless_allowed(ws, tmp_path):
     rows = {"real": {"kind": "real"},
             "gone": {"kind": "autoregressive", "checkpoint": str(tmp_path / "none.pt"),

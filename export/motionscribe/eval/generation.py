@@ -293,9 +293,31 @@ def dataset_notes(test: EvalSet, train_captions: set[str], max_frames: int, batc
             f"paraphrase check is {1 / classes:.3f} (top-1) and {3 / classes:.3f} (top-3). Evaluator features are unit vectors: MM-Dist and Diversity lie in [0, 2].")
 
 
+def merge_rows(document: dict, previous: dict, order: list[str]) -> dict:
+    """The rows of `previous` (an earlier run's results) that `document` did not run, joined in config order.
+
+    Refused unless both used the same evaluator, protocol and split, so one table never mixes measurements;
+    document["run"]["merged"] lists the earlier runs the kept rows came from."""
+    for key in ("evaluator", "protocol", "split", "count"):
+        if previous.get(key) != document[key]:
+            raise SystemExit(f"--merge: the existing results differ in {key} ({previous.get(key)} against "
+                             f"{document[key]}); run all rows again instead")
+    ran = {r["key"] for r in document["rows"]}
+    kept = [r for r in previous["rows"] if r["key"] not in ran]
+    rank = {key: i for i, key in enumerate(order)}
+    document["rows"] = sorted(document["rows"] + kept, key=lambda r: rank.get(r["key"], len(rank)))
+    earlier = previous.get("run", {})
+    merged = [m for m in earlier.pop("merged", [])]
+    if kept:
+        merged.append({**{k: v for k, v in earlier.items() if k != "skipped"}, "created": previous.get("created"),
+                       "rows": [r["key"] for r in kept]})
+    document["run"]["merged"] = [m for m in merged if set(m["rows"]) - ran]
+    return document
+
+
 def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, rows: list[str] | None = None,
         text_encoder=None, allow_missing: bool = False, check_sha: bool = True, config_file: str = "",
-        log: Callable[[str], None] = print) -> dict:
+        merge: bool = False, log: Callable[[str], None] = print) -> dict:
     started = time.perf_counter()
     protocol = protocol_config(config)
     batch_size = int(config.get("batch_size", 64))
@@ -353,6 +375,7 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
         "torch": torch.__version__, "cpu": cpu_name(), "cpu_count": os.cpu_count(),
         "wall_seconds": time.perf_counter() - started, "skipped": skipped,
         "generations_per_generator": planned_generations(protocol, len(test.motions), para, len(prompts.texts)),
+        "rows": [r["key"] for r in results],
     }
     document["paraphrase"] = {
         "definition": PARAPHRASE_DEFINITION, "file": relative(resolve(para.get("file", "configs/paraphrases.json"))),
@@ -363,6 +386,8 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
                                              for c in sorted(set(contents))}},
         "paraphrase_text": {**accuracy(text_ranks), "count": len(text_ranks)},
     }
+    if merge and out.exists():
+        document = merge_rows(document, json.loads(out.read_text()), list(config["rows"]))
     write_results(document, out)
     if table is not None:
         from .generation_tables import generation_markdown
@@ -428,6 +453,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_OUT)
     p.add_argument("--table", type=Path, default=DEFAULT_TABLE)
     p.add_argument("--rows", nargs="*", default=None, help="row keys to run (default: all)")
+    p.add_argument("--merge", action="store_true",
+                   help="keep the rows of the existing --out file that this run does not run (same evaluator, "
+                        "protocol and split), so rows can run as separate processes")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: the config's)")
     p.add_argument("--allow-missing", action="store_true", help="skip rows whose checkpoints do not exist yet")
     p.add_argument("--allow-tokenizer-mismatch", action="store_true")
@@ -444,7 +472,7 @@ def main(argv: list[str] | None = None) -> None:
     evaluator = Evaluator(args.weights or DEFAULT_WEIGHTS)
     run(config, data=args.data, evaluator=evaluator, out=args.out, table=args.table, rows=args.rows,
         allow_missing=args.allow_missing, check_sha=not args.allow_tokenizer_mismatch,
-        config_file=relative(args.config))
+        config_file=relative(args.config), merge=args.merge)
     print(f"wrote {args.out} and {args.table}")
 
 

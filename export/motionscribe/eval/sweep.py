@@ -1,0 +1,135 @@
+"""Sampling settings chosen on the validation split, never on test:
+
+    cd export && uv run python -m motionscribe.eval.sweep --rows ar_conv2d      # -> results/sampling_sweep.json
+    uv run python -m motionscribe.eval.sweep --table                            # docs/results/sampling_sweep.md
+
+For each row named in configs/sampling_sweep.json, every setting of its grid (over the row's sampling in
+configs/generation_eval.json) generates the val motions and gets the protocol's metrics at the sweep's
+sizes. The pick is the best top-3 R-precision among the settings whose Diversity is within
+`diversity_tolerance` of the real val motions' (a sampler that collapses onto a few typical motions can
+raise R-precision while losing the variety the data has). Rows run apart (--rows) merge into one file.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import torch
+
+from ..train.runtime import load_config
+from .data import DEFAULT_DATA_DIR, load_split
+from .generation import DEFAULT_CONFIG, EXPORT_DIR, build_row, protocol_config, relative, text_features
+from .protocol import REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, evaluate_row, write_results
+
+DEFAULT_SWEEP = EXPORT_DIR / "configs" / "sampling_sweep.json"
+DEFAULT_OUT = RESULTS_DIR / "sampling_sweep.json"
+DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "sampling_sweep.md"
+KEPT_METRICS = ("r_precision_top1", "r_precision_top3", "fid", "mm_dist", "diversity", "multimodality")
+
+
+def grid_settings(grid: dict[str, list]) -> list[dict]:
+    keys = list(grid)
+    return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
+
+
+def pick(settings: list[dict], real_diversity: float, tolerance: float) -> dict | None:
+    """The best top-3 among settings with Diversity within tolerance of real (ties: the earlier setting)."""
+    allowed = [s for s in settings if abs(s["metrics"]["diversity"] / real_diversity - 1) <= tolerance]
+    return max(allowed, key=lambda s: s["metrics"]["r_precision_top3"], default=None)
+
+
+def sweep_row(key: str, spec: dict, grid: dict, *, evalset: EvalSet, cache: FeatureCache, evaluator, protocol,
+              text, data: Path, batch_size: int, log=print) -> list[dict]:
+    out = []
+    for setting in grid_settings(grid):
+        row = build_row(key, {**spec, "sampling": {**spec.get("sampling", {}), **setting}}, text=text, data=data,
+                        batch_size=batch_size)
+        t0 = time.perf_counter()
+        metrics = evaluate_row(evalset, evaluator, protocol, generate=row.generate, cache=cache)
+        kept = {k: metrics[k]["mean"] for k in KEPT_METRICS if k in metrics}
+        out.append({"setting": setting, "sampling": row.info["sampling"], "metrics": kept,
+                    "seconds": time.perf_counter() - t0})
+        log(f"[sweep] {key} {setting}: top3 {kept['r_precision_top3']:.3f} FID {kept['fid']:.3f} "
+            f"diversity {kept['diversity']:.3f} ({out[-1]['seconds']:.0f} s)")
+    return out
+
+
+def run(sweep: dict, config: dict, *, data: Path, evaluator, out: Path, rows: list[str] | None = None,
+        text_encoder=None, log=print) -> dict:
+    protocol = replace(protocol_config(config), **sweep.get("protocol", {}))
+    clips = load_split(sweep.get("split", "val"), data)
+    evalset = EvalSet.from_clips(clips)
+    cache = FeatureCache(evalset, evaluator)
+    real = evaluate_row(evalset, evaluator, protocol, cache=cache)
+    real_diversity = real["diversity"]["mean"]
+    text = text_features(data, text_encoder)
+    document = json.loads(out.read_text()) if out.exists() else {"rows": {}}
+    header = {"evaluator": {"version": evaluator.version, "sha256": evaluator.sha256}, "protocol": asdict(protocol),
+              "split": sweep.get("split", "val"), "count": len(clips)}
+    if document["rows"] and any(document.get(k) != v for k, v in header.items()):
+        document = {"rows": {}}            # another evaluator, protocol or split: earlier rows do not compare
+    document.update(header, rule=f"best val top-3 among settings with Diversity within "
+                                 f"{sweep['diversity_tolerance']:.0%} of real", real={k: real[k]["mean"] for k in
+                                                                                    KEPT_METRICS if k in real})
+    for key, entry in sweep["rows"].items():
+        if rows and key not in rows:
+            continue
+        results = sweep_row(key, config["rows"][key], entry["grid"], evalset=evalset, cache=cache,
+                            evaluator=evaluator, protocol=protocol, text=text, data=data,
+                            batch_size=int(config.get("batch_size", 64)), log=log)
+        best = pick(results, real_diversity, sweep["diversity_tolerance"])
+        document["rows"][key] = {"settings": results, "picked": None if best is None else best["setting"],
+                                 "threads": torch.get_num_threads()}
+        log(f"[sweep] {key}: picked {document['rows'][key]['picked']}")
+    write_results(document, out)
+    return document
+
+
+def markdown(document: dict) -> str:
+    real = document["real"]
+    lines = ["# Sampling settings chosen on the validation split", "",
+             f"Generated by `motionscribe.eval.sweep` from `export/results/sampling_sweep.json`. Split "
+             f"`{document['split']}` ({document['count']} motions), evaluator {document['evaluator']['version']}, "
+             f"{document['protocol']['repeats']} repeats. Rule: {document['rule']}. Real val motions: top-3 "
+             f"{real['r_precision_top3']:.3f}, Diversity {real['diversity']:.3f}.", ""]
+    for key, row in document["rows"].items():
+        lines += [f"## {key}", "", f"Picked: `{json.dumps(row['picked'])}`", "",
+                  "| setting | top-1 | top-3 | FID | MM-Dist | Diversity | MModality | picked |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for s in row["settings"]:
+            m = s["metrics"]
+            mark = "**yes**" if s["setting"] == row["picked"] else ""
+            lines.append(f"| {', '.join(f'{k} {v}' for k, v in s['setting'].items())} | {m['r_precision_top1']:.3f} | "
+                         f"{m['r_precision_top3']:.3f} | {m['fid']:.3f} | {m['mm_dist']:.3f} | {m['diversity']:.3f} | "
+                         f"{m.get('multimodality', float('nan')):.3f} | {mark} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--sweep", type=Path, default=DEFAULT_SWEEP)
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA_DIR)
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    p.add_argument("--table", type=Path, default=DEFAULT_TABLE)
+    p.add_argument("--rows", nargs="*", default=None)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--table-only", action="store_true", help="only rewrite the table from --out")
+    args = p.parse_args(argv)
+    if not args.table_only:
+        from .evaluator import DEFAULT_WEIGHTS, Evaluator
+
+        torch.set_num_threads(args.threads)
+        run(json.loads(args.sweep.read_text()), load_config(args.config, []), data=args.data,
+            evaluator=Evaluator(DEFAULT_WEIGHTS), out=args.out, rows=args.rows)
+    args.table.write_text(markdown(json.loads(args.out.read_text())) + "\n")
+    print(f"wrote {relative(args.out)} and {args.table}")
+
+
+if __name__ == "__main__":
+    main()
