@@ -122,6 +122,18 @@ def test_splits_and_windows(built):
     np.testing.assert_array_equal(w, ds.motion(0)[3:13])
 
 
+def test_windows_give_each_item_its_share_of_the_frames(built):
+    root, _ = built
+    ds = MotionDataset(root / "out", split="train")
+    lengths = np.array([c["length"] for c in ds.items])
+    length = int(np.median(lengths))                 # the items below the median are shorter than the window
+    short = lengths < length
+    _, _, idx = ds.random_windows(random.Random(1), batch=4000, length=length)
+    share = float(np.mean(short[idx]))
+    expected = lengths[short].sum() / lengths.sum()
+    assert abs(share - expected) < 0.03, (share, expected)
+
+
 def test_render_and_web_export(built, tmp_path):
     root, _ = built
     ds = MotionDataset(root / "out")

@@ -84,8 +84,10 @@ class MotionDataset:
     def random_windows(self, rng: random.Random, batch: int, length: int = 64,
                        by_frames: bool = True) -> tuple[np.ndarray, list[str], list[int]]:
         """A batch of random windows [batch, length, 18, 2], one random caption each, and the item indices.
-        ``by_frames``: pick items in proportion to their length (every frame equally likely)."""
-        weights = [max(1, c["length"] - length + 1) for c in self.items] if by_frames else None
+        ``by_frames``: pick items in proportion to their frame count, so each item gets its share of the
+        training frames. (Weighting by the number of window starts, T - length + 1, starved the clips near
+        or under the window length: runs, median 63 frames, are 8% of the frames but got 3% of the windows.)"""
+        weights = [c["length"] for c in self.items] if by_frames else None
         idx = rng.choices(range(len(self.items)), weights=weights, k=batch)
         x = np.stack([self.window(i, length, rng) for i in idx])
         caps = [rng.choice(self.items[i]["captions"]) for i in idx]
