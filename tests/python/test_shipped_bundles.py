@@ -34,3 +34,17 @@ def test_shipped_bundle_goldens_are_current(entry):
     path = goldens.GOLDEN_DIR / f"{entry['id']}_bundle.json"
     assert path.exists(), f"write them: uv run python -m motionscribe.goldens --bundle {folder} --golden-name {path.name}"
     assert_close_json(json.loads(path.read_text()), goldens.build_bundle_goldens(folder))
+
+
+def test_sampling_defaults_are_the_validation_sweeps_picks():
+    """The test table and the app sample as the validation sweep chose (never tuned on test)."""
+    export = REPO_ROOT / "export"
+    sweep = json.loads((export / "results" / "sampling_sweep.json").read_text())
+    evaluation = json.loads((export / "configs" / "generation_eval.json").read_text())["rows"]
+    bundle = {g["id"]: g["defaults"] for g in json.loads((export / "configs" / "bundle_bandai.json").read_text())["generators"]}
+    assert sweep["split"] == "val" and sweep["rows"]
+    for key, row in sweep["rows"].items():
+        assert row["picked"], f"{key}: no setting kept Diversity near real"
+        for name, value in row["picked"].items():
+            assert evaluation[key]["sampling"][name] == value, (key, name)
+            assert bundle[key][name] == value, (key, name)
