@@ -22,7 +22,7 @@ from motionscribe.train import ar as train_ar
 from motionscribe.train import length as train_length
 from motionscribe.train import loop, textcache, tokens
 from motionscribe.train import masked as train_masked
-from motionscribe.train.runtime import seed_everything
+from motionscribe.train.runtime import Checkpointer, seed_everything
 
 from hashed_text import hashed_encoder
 
@@ -282,13 +282,32 @@ def test_a_mismatched_tokenizer_is_refused(ws):
 
 
 def test_resume_refuses_tokens_of_another_tokenizer_checkpoint(ws, tmp_path):
+    small, runs = tmp_path / "small", tmp_path / "runs"
+    small.mkdir()
+    ckpt = Checkpointer(runs, small)
+    torch.save({"model": {}, "step": 3, "config": {"train": {"inputs": {"tokenizer_sha256": "a" * 64}}}},
+               small / "final.pt")
+    loop.check_same_data(ckpt, {"train": {"inputs": {"tokenizer_sha256": "a" * 64}}})
+    with pytest.raises(SystemExit, match="final.pt was trained on tokens of another tokenizer"):
+        loop.check_same_data(ckpt, {"train": {"inputs": {"tokenizer_sha256": "b" * 64}}})
+    # the checkpoint resume() prefers is the one checked: a full.pt from the old tokens on this machine
+    runs.mkdir()
+    torch.save({"model": {}, "step": 5, "config": {"train": {"inputs": {"tokenizer_sha256": "b" * 64}}}},
+               runs / "full.pt")
+    assert ckpt.resume_source() == runs / "full.pt"
+    with pytest.raises(SystemExit, match="full.pt was trained on tokens of another tokenizer"):
+        loop.check_same_data(ckpt, {"train": {"inputs": {"tokenizer_sha256": "a" * 64}}})
+
+
+def test_resume_names_a_checkpoint_of_another_architecture(tmp_path):
     small = tmp_path / "small"
     small.mkdir()
-    torch.save({"model": {}, "step": 3, "config": {"train": {"inputs": {"tokenizer_sha256": "a" * 64}}}},
-               small / "latest.pt")
-    loop.check_same_data(small, {"train": {"inputs": {"tokenizer_sha256": "a" * 64}}})
-    with pytest.raises(SystemExit, match="another tokenizer"):
-        loop.check_same_data(small, {"train": {"inputs": {"tokenizer_sha256": "b" * 64}}})
+    old = MaskedTransformer(MaskedConfig.load(config_path("masked_tiny")))
+    torch.save({"model": old.state_dict(), "step": 4, "config": {}}, small / "final.pt")
+    new = MaskedTransformer(MaskedConfig.from_dict({**json.loads(config_path("masked_tiny").read_text()),
+                                                    "sentence_condition": True}))
+    with pytest.raises(SystemExit, match=r"final.pt holds a model of another shape.*sentence.weight.*--name"):
+        Checkpointer(tmp_path / "runs", small).resume(new, torch.optim.AdamW(new.parameters()))
 
 
 def test_real_configs_ignore_their_train_block_and_match_the_tokenizers():

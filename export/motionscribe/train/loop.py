@@ -101,16 +101,17 @@ def length_buckets(order_by: list[int], buckets: int) -> list[list[int]]:
     return [order[s:s + size] for s in range(0, len(order), size)]
 
 
-def check_same_data(small_dir: Path, config: dict) -> None:
-    """A run resumed on other tokens (the tokenizer was retrained) would silently learn garbage."""
-    latest = small_dir / "latest.pt"
-    if not latest.exists():
+def check_same_data(ckpt: Checkpointer, config: dict) -> None:
+    """A run resumed on other tokens (the tokenizer was retrained) would silently learn garbage: the
+    checkpoint resume() would load must have been trained on the same tokenizer checkpoint."""
+    source = ckpt.resume_source()
+    if source is None:
         return
-    stored = torch.load(latest, map_location="cpu", weights_only=False)["config"]["train"].get("inputs", {})
+    stored = torch.load(source, map_location="cpu", weights_only=False)["config"]["train"].get("inputs", {})
     now = config["train"].get("inputs", {})
     for key in ("tokenizer_sha256",):
         if stored.get(key) and now.get(key) and stored[key] != now[key]:
-            raise SystemExit(f"{latest} was trained on tokens of another tokenizer checkpoint ({key} "
+            raise SystemExit(f"{source} was trained on tokens of another tokenizer checkpoint ({key} "
                              f"{stored[key][:12]} != {now[key][:12]}); use another --name or remove that run")
 
 
@@ -145,7 +146,7 @@ def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | No
     model = rt.wrap(task.model)
     optimizer = optimizer_for(model, train)
     ckpt = Checkpointer(Path(args.runs) / name, Path(args.checkpoints) / name, train["checkpoint_every_s"])
-    check_same_data(ckpt.small_dir, config)
+    check_same_data(ckpt, config)
     start, full_state = ckpt.resume(model, optimizer)
     warm_from = 0 if (start == 0 or full_state) else start
     if rt.is_main:

@@ -129,24 +129,33 @@ class Checkpointer:
         _atomic_save({"model": weights, "step": step, "config": config, **(extra or {})}, path)
         return path
 
+    def resume_source(self) -> Path | None:
+        """The checkpoint `resume` would load: full.pt (same machine), else latest.pt, else final.pt (a
+        finished run commits final.pt only, latest.pt is deleted to keep the repo small)."""
+        for path in (self.run_dir / "full.pt", self.small_dir / "latest.pt", self.small_dir / "final.pt"):
+            if path.exists():
+                return path
+        return None
+
     def resume(self, model: torch.nn.Module, optimizer: torch.optim.Optimizer) -> tuple[int, bool]:
         """Returns (step to continue from, whether optimizer state was restored)."""
-        full, small = self.run_dir / "full.pt", self.small_dir / "latest.pt"
-        if full.exists():
-            state = torch.load(full, map_location="cpu", weights_only=False)
+        path = self.resume_source()
+        if path is None:
+            return 0, False
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        try:
             unwrap(model).load_state_dict(state["model"])
-            optimizer.load_state_dict(state["optimizer"])
-            torch.set_rng_state(state["rng"]["torch"])
-            np.random.set_state(state["rng"]["numpy"])
-            random.setstate(state["rng"]["python"])
-            return int(state["step"]), True
-        # A finished run commits final.pt only (latest.pt is deleted to keep the repo small): resume from it too.
-        for path in (small, self.small_dir / "final.pt"):
-            if path.exists():
-                state = torch.load(path, map_location="cpu", weights_only=False)
-                unwrap(model).load_state_dict(state["model"])
-                return int(state["step"]), False
-        return 0, False
+        except RuntimeError as err:
+            reason = str(err).split("\n\t")[1] if "\n\t" in str(err) else str(err)
+            raise SystemExit(f"{path} holds a model of another shape than the config describes ({reason.strip()}); "
+                             f"start a new run with --name, or move that checkpoint away") from None
+        if path.name != "full.pt":
+            return int(state["step"]), False
+        optimizer.load_state_dict(state["optimizer"])
+        torch.set_rng_state(state["rng"]["torch"])
+        np.random.set_state(state["rng"]["numpy"])
+        random.setstate(state["rng"]["python"])
+        return int(state["step"]), True
 
 
 def _atomic_save(obj: dict, path: Path) -> None:
