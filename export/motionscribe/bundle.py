@@ -24,7 +24,7 @@ import torch
 from . import bundle_parts
 from .eval.protocol import code_version
 from .eval.reconstruction import tokenizer_from_state
-from .manifest import BundleError, build_manifest, sha256_file, validate_bundle, write_manifest
+from .manifest import BundleError, build_manifest, onnx_roles, sha256_file, validate_bundle, write_manifest
 from .models.ar.transformer import ARConfig, ARTransformer
 from .models.length_estimator import LengthConfig, LengthEstimator
 from .models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
@@ -262,8 +262,7 @@ def build_bundle(config: dict, out_dir: str | Path, allow_latest: bool = False) 
 
 def _remove_stale_onnx(out_dir: Path, manifest: dict) -> None:
     """ONNX files a previous build wrote that this manifest no longer names (a renamed tokenizer, say)."""
-    named = {t[k]["file"] for t in manifest["tokenizers"] for k in ("encoder", "decoder")}
-    named |= {g[k]["file"] for g in manifest["generators"] for k in ("onnx", "length_estimator") if k in g}
+    named = {entry["file"] for _, _, entry in onnx_roles(manifest)}
     for path in out_dir.glob("*.onnx"):
         if path.name not in named:
             path.unlink()

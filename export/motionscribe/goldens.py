@@ -215,15 +215,12 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
     from tokenizers import Tokenizer
 
     from .fixtures import synthetic_motion
-    from .manifest import sha256_file, validate_bundle
+    from .manifest import onnx_roles, sha256_file, validate_bundle
     from .onnx_export import session
 
     bundle = Path(bundle_dir)
     manifest = validate_bundle(bundle)
-    files = [manifest["text_encoder"]["onnx"]["file"]]
-    files += [t[k]["file"] for t in manifest["tokenizers"] for k in ("encoder", "decoder")]
-    files += [g[k]["file"] for g in manifest["generators"] for k in ("onnx", "text_onnx", "length_estimator") if k in g]
-    sessions = {f: session(bundle / f) for f in files}
+    sessions = {entry["file"]: session(bundle / entry["file"]) for _, _, entry in onnx_roles(manifest)}
 
     te = manifest["text_encoder"]
     tokenizer = Tokenizer.from_file(str(bundle / te["tokenizer_dir"] / "tokenizer.json"))

@@ -135,7 +135,8 @@ def validate_manifest(manifest: dict) -> None:
                     raise BundleError(f"generator {gen['id']}: only autoregressive generators have {key}")
 
 
-def _onnx_roles(manifest: dict):
+def onnx_roles(manifest: dict):
+    """(where, contract role, onnx entry) for every ONNX file the manifest names: the one list of them."""
     yield "text_encoder", "text_encoder", manifest["text_encoder"]["onnx"]
     for tok in manifest["tokenizers"]:
         yield f"tokenizers[{tok['id']}].encoder", "tokenizer_encoder", tok["encoder"]
@@ -153,7 +154,7 @@ def validate_bundle(bundle_dir: str | Path) -> dict:
     bundle_dir = Path(bundle_dir)
     manifest = json.loads((bundle_dir / MANIFEST_NAME).read_text(encoding="utf-8"))
     validate_manifest(manifest)
-    for where, role, entry in _onnx_roles(manifest):
+    for where, role, entry in onnx_roles(manifest):
         path = bundle_dir / entry["file"]
         if not path.is_file():
             raise BundleError(f"{where}: missing file {entry['file']}")
