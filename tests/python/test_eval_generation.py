@@ -383,6 +383,13 @@ def test_sampling_sweep_scores_every_setting_and_picks_by_the_rule(ws, tmp_path)
     best = sweep.pick(row["settings"], doc["real"]["diversity"], 0.15)
     assert row["picked"] == (best["setting"] if best else None)
     assert "| guidance_scale 3.0, top_p 0.9 |" in sweep.markdown(json.loads(out.read_text()))
+    # a sweep row standing for another checkpoint of a configured row (an ablation), merged into the same file
+    plan["rows"] = {"masked_two_steps": {"row": "masked", "overrides": {"sampling": {"steps": 2}},
+                                         "grid": {"guidance_scale": [2.0]}}}
+    doc = sweep.run(plan, config, data=ws["data"], evaluator=ws["evaluator"], out=out, text_encoder=hashed_encoder,
+                    log=lambda _: None)
+    assert list(doc["rows"]) == ["ar_conv1d", "masked_two_steps"]
+    assert [s["sampling"]["steps"] for s in doc["rows"]["masked_two_steps"]["settings"]] == [2]
 
 
 def test_the_sweep_pick_is_the_best_top3_with_diversity_near_real():

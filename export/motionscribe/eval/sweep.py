@@ -8,6 +8,8 @@ configs/generation_eval.json) generates the val motions and gets the protocol's 
 sizes. The pick is the best top-3 R-precision among the settings whose Diversity is within
 `diversity_tolerance` of the real val motions' (a sampler that collapses onto a few typical motions can
 raise R-precision while losing the variety the data has). Rows run apart (--rows) merge into one file.
+A sweep row may stand for another checkpoint of a configured row ("row": the generation_eval.json row,
+"overrides": keys of it to replace), which makes the same command an ablation on the validation split.
 """
 from __future__ import annotations
 
@@ -78,7 +80,8 @@ def run(sweep: dict, config: dict, *, data: Path, evaluator, out: Path, rows: li
     for key, entry in sweep["rows"].items():
         if rows and key not in rows:
             continue
-        results = sweep_row(key, config["rows"][key], entry["grid"], evalset=evalset, cache=cache,
+        spec = {**config["rows"][entry.get("row", key)], **entry.get("overrides", {})}
+        results = sweep_row(key, spec, entry["grid"], evalset=evalset, cache=cache,
                             evaluator=evaluator, protocol=protocol, text=text, data=data,
                             batch_size=int(config.get("batch_size", 64)), log=log)
         best = pick(results, real_diversity, sweep["diversity_tolerance"])
