@@ -307,10 +307,10 @@ def merge_rows(document: dict, previous: dict, order: list[str]) -> dict:
     rank = {key: i for i, key in enumerate(order)}
     document["rows"] = sorted(document["rows"] + kept, key=lambda r: rank.get(r["key"], len(rank)))
     earlier = previous.get("run", {})
-    merged = [m for m in earlier.pop("merged", [])]
+    merged = list(earlier.get("merged", []))
     if kept:
-        merged.append({**{k: v for k, v in earlier.items() if k != "skipped"}, "created": previous.get("created"),
-                       "rows": [r["key"] for r in kept]})
+        merged.append({**{k: v for k, v in earlier.items() if k not in ("skipped", "merged")},
+                       "created": previous.get("created"), "rows": [r["key"] for r in kept]})
     document["run"]["merged"] = [m for m in merged if set(m["rows"]) - ran]
     return document
 
