@@ -1,7 +1,8 @@
 // Browser speed benchmark (opt-in: BENCH=1 [MODELS=bandai] npx playwright test e2e/bench-generation.spec.ts,
 // or `npm run bench:browser`). For every generator of the bundle it times token generation for
 // export/configs/browser_budgets.json's duration with the generator's default sampling, as the app runs it
-// (Web Worker, WASM, cross-origin isolated), and writes export/results/browser_speed.json.
+// (Web Worker, WASM, cross-origin isolated), and writes export/results/browser_speed.json (or BENCH_OUT, with
+// BENCH_LABEL naming what was measured: a baseline checkout, say).
 import { readFileSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { expect, test } from '@playwright/test';
@@ -52,10 +53,10 @@ test('generation time per generator in the browser', async ({ page }) => {
     });
   }
   const result = {
-    bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
+    label: process.env.BENCH_LABEL ?? 'this checkout', bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
     host: { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] },
     measured_at: new Date().toISOString(), rows,
   };
-  writeFileSync('export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);
+  writeFileSync(process.env.BENCH_OUT ?? 'export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);
   expect(rows.length).toBe(manifest.generators.length);
 });

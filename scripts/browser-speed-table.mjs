@@ -1,8 +1,12 @@
 // docs/results/browser_speed.md from export/results/browser_speed.json (e2e/bench-generation.spec.ts) and
-// the budgets in export/configs/browser_budgets.json, side by side.
-import { readFileSync, writeFileSync } from 'node:fs';
+// the budgets in export/configs/browser_budgets.json, side by side; with a baseline results file
+// (export/results/browser_speed_baseline.json, measured the same way on an earlier checkout) beside them too.
+import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 
 const result = JSON.parse(readFileSync('export/results/browser_speed.json', 'utf8'));
+const BASELINE = 'export/results/browser_speed_baseline.json';
+const baseline = existsSync(BASELINE) ? JSON.parse(readFileSync(BASELINE, 'utf8')) : null;
+const before = (id) => baseline?.rows.find((r) => r.generator === id);
 const budgets = JSON.parse(readFileSync('export/configs/browser_budgets.json', 'utf8')).budgets_ms;
 const settings = (d) => Object.entries(d).map(([k, v]) => `${k} ${v}`).join(', ');
 const lines = [
@@ -13,15 +17,17 @@ const lines = [
   `${result.browser.isolated ? 'cross-origin isolated' : 'not isolated'}, ${result.browser.cores} cores seen by the page;`,
   `host load average ${result.host.load_1min_before.toFixed(2)} before and ${result.host.load_1min_after.toFixed(2)} after (${result.host.cpus} CPUs).`,
   'Times are the app\'s own (the worker\'s timings), medians over the runs after one warm-up.',
+  ...(baseline ? ['', `Baseline: ${baseline.label}, measured the same way (${baseline.measured_at}, host load ${baseline.host.load_1min_before.toFixed(2)}).`] : []),
   '',
-  '| generator | what is timed | sampling | token generation (median ms) | budget (ms) | met | whole request (median ms) | runs (token ms) |',
-  '| --- | --- | --- | --- | --- | --- | --- | --- |',
+  `| generator | what is timed | sampling | token generation (median ms) |${baseline ? ' baseline (median ms) |' : ''} budget (ms) | met | whole request (median ms) | runs (token ms) |`,
+  `| --- | --- | --- | --- |${baseline ? ' --- |' : ''} --- | --- | --- | --- |`,
 ];
 for (const row of result.rows) {
   const budget = budgets[row.kind];
   const met = row.median_tokens_ms <= budget.tokens_ms ? 'yes' : 'no';
-  lines.push(`| ${row.generator} | ${budget.what} | ${settings(row.defaults)} | ${row.median_tokens_ms.toFixed(0)} | ${budget.tokens_ms} | ${met} | ` +
+  const base = baseline ? ` ${before(row.generator)?.median_tokens_ms.toFixed(0) ?? '–'} |` : '';
+  lines.push(`| ${row.generator} | ${budget.what} | ${settings(row.defaults)} | ${row.median_tokens_ms.toFixed(0)} |${base} ${budget.tokens_ms} | ${met} | ` +
     `${row.median_total_ms.toFixed(0)} | ${row.runs.map((r) => r.tokens_ms).join(', ')} |`);
 }
 writeFileSync('docs/results/browser_speed.md', `${lines.join('\n')}\n`);
-console.log(lines.slice(9).join('\n'));
+console.log(lines.filter((l) => l.startsWith('|')).join('\n'));
