@@ -76,6 +76,25 @@ def test_ar_step_export_chains_like_the_full_forward(tmp_path):
     assert np.abs(np.stack(steps, 1) - full).max() <= 1e-4
 
 
+def test_torch_and_ort_step_adapters_agree_through_a_guided_generation_start(tmp_path):
+    from motionscribe import sampling
+    from motionscribe.models.ar.transformer import ARTextKV
+
+    torch.manual_seed(1)
+    model = ARTransformer(ARConfig.load(config_path("ar_tiny"))).eval()
+    onnx_export.export_ar(model, tmp_path / "ar.onnx", tmp_path / "ar_text.onnx")
+    step = ARStep(model)
+    cache = step.cache_info
+    states = np.random.default_rng(2).normal(size=(1, 5, 384)).astype(np.float32)
+    mask = np.array([[1, 1, 1, 1, 0]], np.int64)
+    ort_fn = sampling.OrtAutoregressiveStep(onnx_export.session(tmp_path / "ar.onnx"),
+                                            onnx_export.session(tmp_path / "ar_text.onnx"), states, mask, cache, True)
+    torch_fn = sampling.TorchAutoregressiveStep(step, ARTextKV(model), states, mask, True)
+    for s, token in enumerate([model.config.special_tokens["begin"], 3, 7]):
+        a, b = ort_fn(token, s), torch_fn(token, s)
+        assert a.shape == (2, model.config.vocab_size) and np.abs(a - b).max() <= 1e-4
+
+
 def test_ar_step_graph_has_no_shape_arithmetic(tmp_path):
     """The step runs 49 times per generation and each WASM node costs a fixed overhead: the step graph must
     not compute reshape targets from runtime shapes (the text graph, run once, may)."""
