@@ -151,18 +151,14 @@ def draw(guided: torch.Tensor, settings: SamplerSettings, generator: torch.Gener
 # --- autoregressive sampling ------------------------------------------------------------------------------
 
 class TextCachedStep:
-    """ARStep's arithmetic for a whole batch, with the text side (memory projection and every layer's
-    cross-attention keys/values) computed once per batch instead of at every step, and each step writing
+    """ARStep's arithmetic for a whole batch, with the text side (ARTextKV: the memory projection and every
+    layer's cross-attention keys/values) computed once per batch, and each step writing
     its key/value into the cache in place. The self-attention cache has ARStep's layout and semantics
     (slot s holds step s; a step sees slots 0..s)."""
 
     def __init__(self, step: ARStep, text_states: torch.Tensor, text_mask: torch.Tensor):
         self.model = step.model
-        memory, self.memory_allowed = self.model.text(text_states, text_mask)
-        self.cross = []
-        for block in self.model.blocks:
-            attn = block.cross_attn
-            self.cross.append((attn.split(attn.k(memory)), attn.split(attn.v(memory))))
+        self.cross_k, self.cross_v, self.memory_bias = ARTextKV(self.model)(text_states, text_mask)
         self.cache_k, self.cache_v = step.empty_cache(text_states.shape[0], device=text_states.device)
 
     def __call__(self, token: torch.Tensor, step: int) -> torch.Tensor:
@@ -176,9 +172,8 @@ class TextCachedStep:
             x = x + attn.out(attn.merge(attend(attn.split(attn.q(h)), self.cache_k[i, :, :, : step + 1],
                                                self.cache_v[i, :, :, : step + 1])))
             cross = block.cross_attn
-            keys, values = self.cross[i]
             q = cross.split(cross.q(block.ln_cross(x)))
-            x = x + cross.out(cross.merge(attend(q, keys, values, self.memory_allowed)))
+            x = x + cross.out(cross.merge(attend(q, self.cross_k[i], self.cross_v[i], bias=self.memory_bias)))
             x = x + block.mlp(block.ln_mlp(x))
         return m.head(m.ln_out(x))[:, 0]
 

@@ -9,11 +9,14 @@ import torch.nn.functional as F
 from torch import nn
 
 
-def attend(q, k, v, allowed=None):
-    """q [.., H, Lq, hd], k/v [.., H, Lk, hd], allowed: None (all) or bool broadcastable to [.., H, Lq, Lk]."""
+def attend(q, k, v, allowed=None, bias=None):
+    """q [.., H, Lq, hd], k/v [.., H, Lk, hd], allowed: None (all) or bool broadcastable to [.., H, Lq, Lk];
+    bias: None or an additive float mask of that shape (0 attended, -inf not: ARTextKV's memory_bias)."""
     scores = (q @ k.transpose(-1, -2)) * (1.0 / math.sqrt(q.shape[-1]))
     if allowed is not None:
         scores = scores.masked_fill(~allowed, float("-inf"))
+    if bias is not None:
+        scores = scores + bias
     return scores.softmax(-1) @ v
 
 
