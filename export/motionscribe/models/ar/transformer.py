@@ -9,7 +9,6 @@ a fixed few microseconds and the step runs 49 times.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch
@@ -190,8 +189,7 @@ class ARStep(nn.Module):
             x = x + attn.out(self._merge(attend(self._heads(attn.q(h)), k, v, visible)))
             cross = block.cross_attn
             q = self._heads(cross.q(block.ln_cross(x)))
-            scores = (q @ cross_k[i].transpose(-1, -2)) * (1.0 / math.sqrt(q.shape[-1])) + memory_bias
-            x = x + cross.out(self._merge(scores.softmax(-1) @ cross_v[i]))
+            x = x + cross.out(self._merge(attend(q, cross_k[i], cross_v[i], bias=memory_bias)))
             x = x + block.mlp(block.ln_mlp(x))
         logits = m.head(m.ln_out(x))[:, 0]
         return logits, torch.stack(keys), torch.stack(values)
