@@ -24,7 +24,7 @@ CONTRACT_IO = {
     "tokenizer_encoder": (["motion"], ["tokens"]),
     "tokenizer_decoder": (["tokens"], ["motion"]),
     "autoregressive": (["token", "step", "cross_k", "cross_v", "memory_bias", "cache_k", "cache_v"],
-                       ["logits", "cache_k_out", "cache_v_out"]),
+                       ["logits", "new_k", "new_v"]),
     "autoregressive_text": (["text_states", "text_mask"], ["cross_k", "cross_v", "memory_bias"]),
     "masked": (["tokens", "text_states", "text_mask"], ["logits"]),
     "length_estimator": (["sentence_embedding"], ["length_logits"]),

@@ -201,10 +201,10 @@ def export_ar(model: ARTransformer, step_path: Path, text_path: Path, seed: int 
             cross_k, cross_v, bias, cache_k, cache_v)
     cache_axes = {1: "B"}
     _export(step, args, step_path, ["token", "step", "cross_k", "cross_v", "memory_bias", "cache_k", "cache_v"],
-            ["logits", "cache_k_out", "cache_v_out"],
+            ["logits", "new_k", "new_v"],
             {"token": {0: "B"}, "cross_k": cross_axes, "cross_v": cross_axes, "memory_bias": bias_axes,
              "cache_k": cache_axes, "cache_v": cache_axes, "logits": {0: "B"},
-             "cache_k_out": cache_axes, "cache_v_out": cache_axes})
+             "new_k": cache_axes, "new_v": cache_axes})
     rng = np.random.default_rng(seed)
     _, mask, states = _text_feeds(rng, 2, 7, cfg.text_dim)
     cross_k, cross_v, bias = check_parity(text, text_path, {"text_states": states, "text_mask": mask})

@@ -237,9 +237,15 @@ def _guided_text(text_states: np.ndarray, text_mask: np.ndarray, guided: bool):
             np.concatenate([text_mask, np.zeros_like(text_mask)], 0))
 
 
+def write_slot(cache, new, step: int) -> None:
+    """The autoregressive step's caller side: writes the step's `new_k` or `new_v` [layers, B, heads, 1,
+    head_dim] into cache slot `step`, in place (numpy arrays or torch tensors)."""
+    cache[:, :, :, step] = new[:, :, :, 0]
+
+
 class OrtAutoregressiveStep:
     """step_fn over ONNX Runtime sessions of the autoregressive pair: the text graph runs once here, the
-    step graph at every call, holding the KV cache."""
+    step graph at every call, holding the KV cache (each step's new key/value written at its slot)."""
 
     def __init__(self, session, text_session, text_states, text_mask, cache: dict, guided: bool):
         self.session = session
@@ -253,7 +259,7 @@ class OrtAutoregressiveStep:
 
     def __call__(self, token: int, step: int) -> np.ndarray:
         rows = self.cache_k.shape[1]
-        logits, self.cache_k, self.cache_v = self.session.run(None, {
+        logits, new_k, new_v = self.session.run(None, {
             "token": np.full((rows, 1), token, np.int64),
             "step": np.array([step], np.int64),
             "cross_k": self.cross_k,
@@ -262,6 +268,8 @@ class OrtAutoregressiveStep:
             "cache_k": self.cache_k,
             "cache_v": self.cache_v,
         })
+        write_slot(self.cache_k, new_k, step)
+        write_slot(self.cache_v, new_v, step)
         return logits
 
 
@@ -301,10 +309,12 @@ class TorchAutoregressiveStep:
         rows = self.cache_k.shape[1]
         device = self.cache_k.device
         with torch.no_grad():
-            logits, self.cache_k, self.cache_v = self.module(
+            logits, new_k, new_v = self.module(
                 torch.full((rows, 1), token, dtype=torch.long, device=device),
                 torch.tensor([step], dtype=torch.long, device=device),
                 *self.cross, self.cache_k, self.cache_v)
+            write_slot(self.cache_k, new_k, step)
+            write_slot(self.cache_v, new_v, step)
         return logits.float().cpu().numpy()
 
 

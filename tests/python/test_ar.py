@@ -4,6 +4,7 @@ import torch
 from motionscribe.models import config_path
 from motionscribe.models.ar import ARConfig, ARStep, ARTransformer, make_ar_batch
 from motionscribe.models.ar.transformer import ARTextKV
+from motionscribe.sampling import write_slot
 
 
 @pytest.fixture
@@ -30,7 +31,9 @@ def _run_cached(model, seq, states, mask, step_offset=0):
     with torch.no_grad():
         cross = ARTextKV(model)(states, mask)
         for s in range(seq.shape[1]):
-            logits, ck, cv = step(seq[:, s:s + 1], torch.tensor([s + step_offset]), *cross, ck, cv)
+            logits, new_k, new_v = step(seq[:, s:s + 1], torch.tensor([s + step_offset]), *cross, ck, cv)
+            write_slot(ck, new_k, s + step_offset)
+            write_slot(cv, new_v, s + step_offset)
             out.append(logits)
     return torch.stack(out, 1)
 
@@ -68,9 +71,9 @@ def test_stale_cache_slots_beyond_step_are_ignored(model):
     with torch.no_grad():
         cross = ARTextKV(model)(states, mask)
         a, _, _ = step(token, torch.tensor([0]), *cross, ck, cv)
-        b, k_out, _ = step(token, torch.tensor([0]), *cross, torch.randn_like(ck) * 10, torch.randn_like(cv))
+        b, new_k, _ = step(token, torch.tensor([0]), *cross, torch.randn_like(ck) * 10, torch.randn_like(cv))
     torch.testing.assert_close(a, b, atol=1e-6, rtol=0)
-    assert k_out.shape == ck.shape
+    assert new_k.shape == ck.shape[:3] + (1,) + ck.shape[4:]
 
 
 def test_masked_text_positions_do_not_matter_and_null_slot_makes_empty_mask_valid(model):

@@ -11,6 +11,7 @@ from motionscribe.models.fixture_text import HashedTextEncoder
 from motionscribe.models.length_estimator import LengthConfig, LengthEstimator
 from motionscribe.models.mask_transformer import MaskedConfig, MaskedTransformer
 from motionscribe.models.vq import VQConfig, build_tokenizer
+from motionscribe.sampling import write_slot
 
 
 def _names(entry):
@@ -68,8 +69,11 @@ def test_ar_step_export_chains_like_the_full_forward(tmp_path):
     ck, cv = (np.zeros((cfg.layers, 2) + ARStep(model).cache_shape[1:], np.float32) for _ in range(2))
     steps = []
     for s in range(seq.shape[1]):
-        logits, ck, cv = sess.run(None, {"token": seq[:, s:s + 1], "step": np.array([s]), "cross_k": cross_k,
-                                         "cross_v": cross_v, "memory_bias": bias, "cache_k": ck, "cache_v": cv})
+        logits, new_k, new_v = sess.run(None, {"token": seq[:, s:s + 1], "step": np.array([s]), "cross_k": cross_k,
+                                               "cross_v": cross_v, "memory_bias": bias, "cache_k": ck, "cache_v": cv})
+        assert new_k.shape == (cfg.layers, 2, cfg.heads, 1, cfg.d_model // cfg.heads)
+        write_slot(ck, new_k, s)
+        write_slot(cv, new_v, s)
         steps.append(logits)
     with torch.no_grad():
         full = model(torch.from_numpy(seq), torch.from_numpy(states), torch.from_numpy(mask))["logits"].numpy()

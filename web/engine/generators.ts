@@ -6,7 +6,7 @@ import type { TextCondition } from './text';
 
 export const AUTOREGRESSIVE_IO = {
   inputs: ['token', 'step', 'cross_k', 'cross_v', 'memory_bias', 'cache_k', 'cache_v'],
-  outputs: ['logits', 'cache_k_out', 'cache_v_out'],
+  outputs: ['logits', 'new_k', 'new_v'],
 } as const;
 export const AUTOREGRESSIVE_TEXT_IO = { inputs: ['text_states', 'text_mask'], outputs: ['cross_k', 'cross_v', 'memory_bias'] } as const;
 export const MASKED_IO = { inputs: ['tokens', 'text_states', 'text_mask'], outputs: ['logits'] } as const;
@@ -37,6 +37,15 @@ export interface StepTrace {
   onProgress?: (done: number, total: number) => void;
 }
 
+/**
+ * Writes a step's key or value [layers, B, heads, 1, head_dim] into slot `s` of the cache
+ * [layers, B, heads, length, head_dim] (both flat, row-major), in place.
+ */
+export function writeSlot(cache: Float32Array, slot: Float32Array, s: number, length: number, headDim: number): void {
+  const rows = slot.length / headDim;
+  for (let r = 0; r < rows; r++) cache.set(slot.subarray(r * headDim, (r + 1) * headDim), (r * length + s) * headDim);
+}
+
 export class AutoregressiveGenerator {
   readonly kind = 'autoregressive';
   constructor(
@@ -47,16 +56,19 @@ export class AutoregressiveGenerator {
   ) {}
 
   /**
-   * The step function of one generation: runs the text graph once, then owns its key/value cache; call
-   * with s = 0, 1, 2, ... in order.
+   * The step function of one generation: runs the text graph once, then owns its key/value cache (the step
+   * graph reads it and returns only step s's key/value, written here at slot s); call with s = 0, 1, 2, ...
+   * in order.
    */
   async stepper(text: TextCondition, guided: boolean): Promise<(token: number, s: number) => Promise<Float32Array>> {
     const cache = this.spec.cache!;
     const B = guided ? 2 : 1;
     const cacheDims = [cache.layers, B, cache.heads, cache.length, cache.head_dim];
     const cacheSize = cacheDims.reduce((a, b) => a * b, 1);
-    let cacheK = float32Tensor(new Float32Array(cacheSize), cacheDims);
-    let cacheV = float32Tensor(new Float32Array(cacheSize), cacheDims);
+    const cacheK = new Float32Array(cacheSize);
+    const cacheV = new Float32Array(cacheSize);
+    const cache_k = float32Tensor(cacheK, cacheDims);
+    const cache_v = float32Tensor(cacheV, cacheDims);
     const { cross_k, cross_v, memory_bias } = await this.textSession.run(textBatch(text, guided));
     let expected = 0;
     return async (token, s) => {
@@ -68,11 +80,11 @@ export class AutoregressiveGenerator {
         cross_k,
         cross_v,
         memory_bias,
-        cache_k: cacheK,
-        cache_v: cacheV,
+        cache_k,
+        cache_v,
       });
-      cacheK = out.cache_k_out;
-      cacheV = out.cache_v_out;
+      writeSlot(cacheK, finiteFloats(out.new_k, `generator "${this.spec.id}" new_k`), s, cache.length, cache.head_dim);
+      writeSlot(cacheV, finiteFloats(out.new_v, `generator "${this.spec.id}" new_v`), s, cache.length, cache.head_dim);
       return finiteFloats(out.logits, `generator "${this.spec.id}" logits`);
     };
   }

@@ -29,7 +29,7 @@ from ..models.attention import attend
 from ..models.length_estimator import LengthEstimator
 from ..models.mask_transformer.transformer import MaskedTransformer
 from ..models.vq import DOWNSAMPLE, MotionVQ
-from ..sampling import SamplerSettings
+from ..sampling import SamplerSettings, write_slot
 from ..train.textcache import EncodeFn, TextCache
 
 NEG_INF = float("-inf")
@@ -179,8 +179,8 @@ class TextCachedStep:
 
 
 class ExportStep:
-    """The exported graphs' modules themselves (ARTextKV once, then ARStep, which rewrites the whole cache
-    each step); slower, kept to check TextCachedStep against and as an option."""
+    """The exported graphs' modules themselves (ARTextKV once, then ARStep, which attends over the whole
+    fixed-size cache each step); slower, kept to check TextCachedStep against and as an option."""
 
     def __init__(self, step: ARStep, text_states: torch.Tensor, text_mask: torch.Tensor):
         self.step = step
@@ -188,8 +188,10 @@ class ExportStep:
         self.cache_k, self.cache_v = step.empty_cache(text_states.shape[0], device=text_states.device)
 
     def __call__(self, token: torch.Tensor, step: int) -> torch.Tensor:
-        logits, self.cache_k, self.cache_v = self.step(token, torch.tensor([step], device=token.device),
-                                                       *self.cross, self.cache_k, self.cache_v)
+        logits, new_k, new_v = self.step(token, torch.tensor([step], device=token.device),
+                                         *self.cross, self.cache_k, self.cache_v)
+        write_slot(self.cache_k, new_k, step)
+        write_slot(self.cache_v, new_v, step)
         return logits
 
 

@@ -141,11 +141,14 @@ class ARTextKV(nn.Module):
 
 
 class ARStep(nn.Module):
-    """One decoding step with a fixed-size KV cache [layers, B, heads, max_tokens + 1, head_dim], reading the
-    prompt through ARTextKV's outputs.
+    """One decoding step, reading the prompt through ARTextKV's outputs and a fixed-size key/value cache
+    [layers, B, heads, max_tokens + 1, head_dim] that it never rewrites: cache slots < step hold the earlier
+    steps' keys/values (later slots are ignored), and the step returns only its own key/value
+    [layers, B, heads, 1, head_dim] for the caller to write at slot `step` (`sampling.write_slot`).
 
-    The new key/value is blended into cache position `step` with a one-hot mask (exact: x*1 + c*0), and
-    self-attention sees cache positions <= step only, so stale or zero slots never matter.
+    Returning the one new slot instead of the whole updated cache halves what crosses into and out of the
+    WASM heap at every step and drops the per-layer blend over the cache; in ORT-web that made the step about
+    twice as fast.
     """
 
     def __init__(self, model: ARTransformer):
@@ -174,19 +177,19 @@ class ARStep(nn.Module):
     def forward(self, token, step, cross_k, cross_v, memory_bias, cache_k, cache_v):
         m = self.model
         length = self.cache_shape[2]
-        slots = torch.arange(length, device=token.device)
-        write = (slots == step).to(cache_k.dtype)[None, None, :, None]       # [1, 1, Lc, 1]
-        visible = (slots <= step)[None, None, None, :]                        # [1, 1, 1, Lc]
+        # keys seen: cache slots 0..step-1, then this step's own key (appended last)
+        slots = torch.arange(length + 1, device=token.device)
+        visible = ((slots < step) | (slots == length))[None, None, None, :]  # [1, 1, 1, Lc + 1]
         x = m.tok_emb(token) + m.pos_emb(step)[None]                          # [B, 1, d]
         keys, values = [], []
         for i, block in enumerate(m.blocks):
             attn = block.self_attn
             h = block.ln_self(x)
-            k = cache_k[i] * (1.0 - write) + self._heads(attn.k(h)) * write   # [B, H, Lc, hd]
-            v = cache_v[i] * (1.0 - write) + self._heads(attn.v(h)) * write
+            k, v = self._heads(attn.k(h)), self._heads(attn.v(h))             # [B, H, 1, hd]
             keys.append(k)
             values.append(v)
-            x = x + attn.out(self._merge(attend(self._heads(attn.q(h)), k, v, visible)))
+            seen_k, seen_v = torch.cat([cache_k[i], k], 2), torch.cat([cache_v[i], v], 2)
+            x = x + attn.out(self._merge(attend(self._heads(attn.q(h)), seen_k, seen_v, visible)))
             cross = block.cross_attn
             q = self._heads(cross.q(block.ln_cross(x)))
             x = x + cross.out(self._merge(attend(q, cross_k[i], cross_v[i], bias=memory_bias)))
