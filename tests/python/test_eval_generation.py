@@ -402,6 +402,33 @@ def test_the_sweep_pick_is_the_best_top3_with_diversity_near_real():
     assert pick(rows[1:2], real_diversity=1.0, tolerance=0.15) is None
 
 
+def test_applying_the_picks_writes_the_table_config_and_the_bundle_defaults(tmp_path):
+    from motionscribe.eval.sweep import apply_picks
+
+    evaluation = {"rows": {"ar_a": {"sampling": {"top_p": 0.9, "guidance_scale": 3.0}}, "ar_b": {"sampling": {}},
+                           "masked": {"sampling": {"steps": 10}}}}
+    bundle = {"generators": [{"id": "ar_a", "defaults": {"top_p": 0.9}}, {"id": "masked", "defaults": {"steps": 10}}]}
+    eval_path, bundle_path = tmp_path / "eval.json", tmp_path / "bundle.json"
+    eval_path.write_text(json.dumps(evaluation))
+    bundle_path.write_text(json.dumps(bundle))
+    sweep_plan = {"rows": {"ar_a": {"grid": {}}, "ablation": {"row": "masked", "grid": {}}}, "follow": {"ar_b": "ar_a"}}
+    document = {"rows": {"ar_a": {"picked": {"top_p": 0.8, "guidance_scale": 2.0}},
+                         "ablation": {"picked": {"guidance_scale": 9.0}}}}
+    changed = apply_picks(document, sweep_plan, eval_path, bundle_path)
+    evaluation, bundle = json.loads(eval_path.read_text()), json.loads(bundle_path.read_text())
+    assert evaluation["rows"]["ar_a"]["sampling"] == {"top_p": 0.8, "guidance_scale": 2.0}
+    assert evaluation["rows"]["ar_b"]["sampling"] == {"top_p": 0.8, "guidance_scale": 2.0}   # follows ar_a
+    assert evaluation["rows"]["masked"]["sampling"] == {"steps": 10}                          # ablation: untouched
+    assert bundle["generators"][0]["defaults"] == {"top_p": 0.8, "guidance_scale": 2.0}
+    assert bundle["generators"][1]["defaults"] == {"steps": 10}
+    assert "ar_a.top_p: 0.9 -> 0.8" in changed
+    eval_path.write_text("{ \"rows\": " + json.dumps(evaluation["rows"]) + "}")        # hand formatting
+    kept = eval_path.read_text()
+    assert apply_picks(document, sweep_plan, eval_path, bundle_path) == [] and eval_path.read_text() == kept
+    with pytest.raises(SystemExit, match="no pick"):
+        apply_picks({"rows": {}}, sweep_plan, eval_path, bundle_path)
+
+
 def test_missing_checkpoints_stop_the_run_unless_allowed(ws, tmp_path):
     rows = {"real": {"kind": "real"},
             "gone": {"kind": "autoregressive", "checkpoint": str(tmp_path / "none.pt"),

@@ -43,8 +43,12 @@ def test_sampling_defaults_are_the_validation_sweeps_picks():
     evaluation = json.loads((export / "configs" / "generation_eval.json").read_text())["rows"]
     bundle = {g["id"]: g["defaults"] for g in json.loads((export / "configs" / "bundle_bandai.json").read_text())["generators"]}
     assert sweep["split"] == "val" and sweep["rows"]
-    for key, row in sweep["rows"].items():
-        assert row["picked"], f"{key}: no setting kept Diversity near real"
-        for name, value in row["picked"].items():
+    plan = json.loads((export / "configs" / "sampling_sweep.json").read_text())
+    targets = {**{key: key for key in sweep["rows"]}, **plan.get("follow", {})}
+    for key, leader in targets.items():
+        picked = sweep["rows"][leader]["picked"]
+        assert picked, f"{leader}: no setting kept Diversity near real"
+        for name, value in picked.items():
             assert evaluation[key]["sampling"][name] == value, (key, name)
-            assert bundle[key][name] == value, (key, name)
+            if key in bundle:
+                assert bundle[key][name] == value, (key, name)

@@ -2,6 +2,7 @@
 
     cd export && uv run python -m motionscribe.eval.sweep --rows ar_conv2d      # -> results/sampling_sweep.json
     uv run python -m motionscribe.eval.sweep --table-only                       # docs/results/sampling_sweep.md
+    uv run python -m motionscribe.eval.sweep --apply-only    # picks -> generation_eval.json, bundle_bandai.json
 
 For each row named in configs/sampling_sweep.json, every setting of its grid (over the row's sampling in
 configs/generation_eval.json) generates the val motions and gets the protocol's metrics at the sweep's
@@ -10,6 +11,8 @@ sizes. The pick is the best top-3 R-precision among the settings whose Diversity
 raise R-precision while losing the variety the data has). Rows run apart (--rows) merge into one file.
 A sweep row may stand for another checkpoint of a configured row ("row": the generation_eval.json row,
 "overrides": keys of it to replace), which makes the same command an ablation on the validation split.
+`--apply` (after a run) or `--apply-only` writes the picks into the test table's config and the shipped
+bundle's defaults, for each swept row and the rows that `follow` it.
 """
 from __future__ import annotations
 
@@ -30,6 +33,7 @@ from .protocol import REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, evaluate_ro
 DEFAULT_SWEEP = EXPORT_DIR / "configs" / "sampling_sweep.json"
 DEFAULT_OUT = RESULTS_DIR / "sampling_sweep.json"
 DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "sampling_sweep.md"
+DEFAULT_BUNDLE_CONFIG = EXPORT_DIR / "configs" / "bundle_bandai.json"
 KEPT_METRICS = ("r_precision_top1", "r_precision_top3", "fid", "mm_dist", "diversity", "multimodality")
 
 
@@ -92,6 +96,33 @@ def run(sweep: dict, config: dict, *, data: Path, evaluator, out: Path, rows: li
     return document
 
 
+def apply_picks(document: dict, sweep: dict, eval_config: Path, bundle_config: Path) -> list[str]:
+    """Writes each picked setting into the generation_eval.json row's sampling and the bundle generator's
+    defaults of the same id (and of the rows in sweep["follow"] that take another row's pick). Sweep rows
+    standing for another checkpoint ("row") are ablations and change nothing. Returns what changed."""
+    targets = {key: key for key, entry in sweep["rows"].items() if "row" not in entry}
+    targets.update({follower: leader for follower, leader in sweep.get("follow", {}).items()})
+    evaluation, bundle = json.loads(eval_config.read_text()), json.loads(bundle_config.read_text())
+    generators = {g["id"]: g for g in bundle["generators"]}
+    changed = []
+    for key, leader in targets.items():
+        picked = document["rows"].get(leader, {}).get("picked")
+        if not picked:
+            raise SystemExit(f"{leader}: the sweep results have no pick (run it, or no setting kept Diversity)")
+        places = [evaluation["rows"][key].setdefault("sampling", {})]
+        if key in generators:
+            places.append(generators[key]["defaults"])
+        for place in places:
+            for name, value in picked.items():
+                if place.get(name) != value:
+                    changed.append(f"{key}.{name}: {place.get(name)} -> {value}")
+                place[name] = value
+    if changed:                     # rewritten only then, so hand-kept formatting survives a no-op
+        eval_config.write_text(json.dumps(evaluation, indent=1) + "\n")
+        bundle_config.write_text(json.dumps(bundle, indent=1) + "\n")
+    return changed
+
+
 def markdown(document: dict, source: str = "export/results/sampling_sweep.json") -> str:
     real = document["real"]
     lines = [f"# {document.get('title', 'Sampling settings chosen on the validation split')}", "",
@@ -123,15 +154,23 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--rows", nargs="*", default=None)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--table-only", action="store_true", help="only rewrite the table from --out")
+    p.add_argument("--apply", action="store_true", help="then write the picks into --config and --bundle-config")
+    p.add_argument("--apply-only", action="store_true", help="only write the picks of --out (and the table)")
+    p.add_argument("--bundle-config", type=Path, default=DEFAULT_BUNDLE_CONFIG)
     args = p.parse_args(argv)
-    if not args.table_only:
+    if not (args.table_only or args.apply_only):
         from .evaluator import DEFAULT_WEIGHTS, Evaluator
 
         torch.set_num_threads(args.threads)
         run(json.loads(args.sweep.read_text()), load_config(args.config, []), data=args.data,
             evaluator=Evaluator(DEFAULT_WEIGHTS), out=args.out, rows=args.rows)
-    args.table.write_text(markdown(json.loads(args.out.read_text()), relative(args.out.resolve())) + "\n")
+    document = json.loads(args.out.read_text())
+    args.table.write_text(markdown(document, relative(args.out.resolve())) + "\n")
     print(f"wrote {relative(args.out)} and {args.table}")
+    if args.apply or args.apply_only:
+        changed = apply_picks(document, json.loads(args.sweep.read_text()), args.config, args.bundle_config)
+        print(f"picks applied to {relative(args.config)} and {relative(args.bundle_config)}: "
+              + ("; ".join(changed) if changed else "unchanged"))
 
 
 if __name__ == "__main__":
