@@ -427,6 +427,8 @@ def test_applying_the_picks_writes_the_table_config_and_the_bundle_defaults(tmp_
     assert apply_picks(document, sweep_plan, eval_path, bundle_path) == [] and eval_path.read_text() == kept
     with pytest.raises(SystemExit, match="no pick"):
         apply_picks({"rows": {}}, sweep_plan, eval_path, bundle_path)
+    with pytest.raises(SystemExit, match="ablation"):
+        apply_picks(document, {**sweep_plan, "applies_picks": False}, eval_path, bundle_path)
 
 
 def test_missing_checkpoints_stop_the_run_unless_allowed(ws, tmp_path):

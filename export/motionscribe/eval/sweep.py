@@ -100,6 +100,8 @@ def apply_picks(document: dict, sweep: dict, eval_config: Path, bundle_config: P
     """Writes each picked setting into the generation_eval.json row's sampling and the bundle generator's
     defaults of the same id (and of the rows in sweep["follow"] that take another row's pick). Sweep rows
     standing for another checkpoint ("row") are ablations and change nothing. Returns what changed."""
+    if sweep.get("applies_picks", True) is False:
+        raise SystemExit("this sweep config is an ablation (applies_picks: false): its picks set no defaults")
     targets = {key: key for key, entry in sweep["rows"].items() if "row" not in entry}
     targets.update({follower: leader for follower, leader in sweep.get("follow", {}).items()})
     evaluation, bundle = json.loads(eval_config.read_text()), json.loads(bundle_config.read_text())
