@@ -50,5 +50,5 @@ def test_sampling_defaults_are_the_validation_sweeps_picks():
         assert picked, f"{leader}: no setting kept Diversity near real"
         for name, value in picked.items():
             assert evaluation[key]["sampling"][name] == value, (key, name)
-            if key in bundle:
+            if key == leader or key in bundle:   # every swept row ships; a follower may be a test-table row only
                 assert bundle[key][name] == value, (key, name)
