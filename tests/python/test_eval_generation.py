@@ -270,6 +270,22 @@ def test_generators_give_motions_of_the_asked_length_and_a_seed_repeats(ws, kind
 
 # --- retrieval ---
 
+def test_reconstruction_rows_score_the_real_motions_through_the_tokens(ws):
+    spec = {"kind": "reconstruction", "title": "reconstruction", "tokenizer": str(ws["paths"]["vq_joint2d_c6_tiny"])}
+    row = generation.build_row("recon", spec, text=ws["text"], data=ws["data"], batch_size=2)
+    assert row.generate is None and row.info["tokenizer_step"] is not None
+    assert "ceiling" in generation.describe(row)
+    motion = np.random.default_rng(0).normal(size=(13, 18, 2)).astype(np.float32)
+    out = row.transform(motion)
+    assert out.shape == motion.shape                     # 13 frames in, 13 out (4 tokens decoded, then cut)
+    tokenizer = generation._load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
+    padded = np.concatenate([motion, np.repeat(motion[-1:], 3, 0)])
+    with torch.no_grad():
+        expected = tokenizer.decode(tokenizer.encode(torch.from_numpy(padded[None])))[0].numpy()[:13]
+    np.testing.assert_allclose(out, expected, atol=1e-6)
+    assert not np.allclose(out, motion, atol=1e-2)       # quantised: the round trip loses something
+
+
 def test_retrieval_returns_a_motion_of_the_nearest_train_caption(ws):
     train = MotionDataset(ws["data"], "train")
     retrieval = generators.NearestCaptionRetrieval(generators.retrieval_index(train, ws["text"]), ws["text"])
@@ -298,6 +314,8 @@ def _config(ws, **rows):
             "masked": {"kind": "masked", "title": "masked (joint2d tokens)", "checkpoint": str(p["masked"]),
                        "tokenizer": str(p["vq_joint2d_c6_tiny"]), "length_estimator": str(p["length"]),
                        "duration": "fixed", "sampling": {"guidance_scale": 2.0, "steps": 3}},
+            "recon_joint2d": {"kind": "reconstruction", "title": "reconstruction (joint2d tokens)",
+                              "tokenizer": str(p["vq_joint2d_c6_tiny"])},
             "retrieval": {"kind": "retrieval", "title": "retrieval baseline", "split": "train"},
         },
         "paraphrase": {"file": str(REPO / "export" / "configs" / "paraphrases.json"), "repeats": 2, "duration": "auto"},
@@ -315,7 +333,10 @@ def results(ws):
 
 def test_results_file_records_rows_breakdown_timing_and_paraphrases(results):
     doc, _, _ = results
-    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "masked", "retrieval"]
+    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "masked", "recon_joint2d", "retrieval"]
+    recon = doc["rows"][3]
+    assert "multimodality" not in recon["metrics"] and "timing" not in recon and recon["metrics"]["fid"]["mean"] > 0
+    assert set(recon["metrics"]["by_group"]) == set(CONTENTS)
     assert doc["protocol"]["repeats"] == 2 and doc["protocol"]["mm_generations"] == 2 and doc["count"] == 8
     assert doc["run"]["generations_per_generator"] == 2 * (8 + 3 * 2) + 2 * 72
     real, ar = doc["rows"][0], doc["rows"][1]
@@ -341,7 +362,7 @@ def test_tables_render_from_the_results_file(results, tmp_path):
     doc, table, path = results
     assert table == generation_tables.generation_markdown(path)
     for needle in ("| real motions |", "| AR (conv1d tokens) |", "| masked (joint2d tokens) |",
-                   "| retrieval baseline |", "### Top-3 R-precision by content", "| wave-left-hand |",
+                   "| retrieval baseline |", "| reconstruction (joint2d tokens) |", "### Top-3 R-precision by content", "| wave-left-hand |",
                    "### Generation time", "### Paraphrase generalisation", "ceiling"):
         assert needle in table, needle
     fid = doc["rows"][1]["metrics"]["fid"]
@@ -354,11 +375,11 @@ def test_rows_run_apart_merge_into_one_results_file(ws, results, tmp_path):
     out.write_text(path.read_text())
     doc = generation.run(_config(ws), data=ws["data"], evaluator=ws["evaluator"], out=out, table=None,
                          rows=["retrieval", "real"], text_encoder=hashed_encoder, merge=True, log=lambda _: None)
-    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "masked", "retrieval"]
+    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "masked", "recon_joint2d", "retrieval"]
     kept = {r["key"]: r for r in full["rows"]}
     assert doc["rows"][1] == kept["ar_conv1d"] and doc["rows"][2] == kept["masked"]
     assert doc["run"]["rows"] == ["real", "retrieval"]
-    assert [m["rows"] for m in doc["run"]["merged"]] == [["ar_conv1d", "masked"]]
+    assert [m["rows"] for m in doc["run"]["merged"]] == [["ar_conv1d", "masked", "recon_joint2d"]]
     other = json.loads(path.read_text())
     other["protocol"]["repeats"] += 1
     out.write_text(json.dumps(other))

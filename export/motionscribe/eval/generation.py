@@ -35,6 +35,7 @@ from .data import DEFAULT_DATA_DIR, load_split
 from .generators import (ARSampler, MaskedSampler, NearestCaptionRetrieval, TextFeatures, Timer, TokenGenerator,
                          frames_to_tokens, load_ar, load_length_estimator, load_masked, retrieval_index)
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
+from .reconstruction import round_trip
 from .protocol import (REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, ProtocolConfig, evaluate_row,
                        results_document, write_results)
 
@@ -79,6 +80,7 @@ class Row:
     spec: dict
     generate: Callable | None = None          # protocol.Generator; None for the real motions
     info: dict = field(default_factory=dict)
+    transform: Callable | None = None         # reconstruction rows: real motion -> tokenizer round trip
 
     @property
     def timer(self) -> Timer | None:
@@ -169,6 +171,13 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         return Row(key, spec, NearestCaptionRetrieval(index, text),
                    {"kind": kind, "split": split, "captions": len(index.captions),
                     "items": sum(len(i) for i in index.items)})
+    if kind == "reconstruction":
+        paths = {} if random_init else {"tokenizer": resolve_tokenizer(spec["tokenizer"], None, key)}
+        tokenizer, tok_state = (_random_tokenizer(spec["tokenizer"]) if random_init
+                                else _load_tokenizer(paths["tokenizer"]))
+        return Row(key, spec, info={"kind": kind, "tokenizer": relative(paths.get("tokenizer", Path("random-init"))),
+                                    "tokenizer_step": tok_state.get("step")},
+                   transform=lambda motion: round_trip(tokenizer, motion))
     if kind not in ("autoregressive", "masked"):
         raise SystemExit(f"{key}: unknown row kind {kind!r}")
     settings = SamplerSettings.from_defaults(spec.get("sampling", {}))
@@ -205,6 +214,10 @@ def describe(row: Row) -> str:
     info = row.info
     if row.spec["kind"] == "real":
         return "the real test motions, each with one of its own captions (the ceiling)"
+    if row.spec["kind"] == "reconstruction":
+        return (f"the real test motions through `{info['tokenizer']}` (step {info['tokenizer_step']}): encoded, "
+                f"quantised and decoded. No generator over these tokens can be expected to beat it by much: it "
+                f"is the tokens' ceiling")
     if row.spec["kind"] == "retrieval":
         return (f"non-learned baseline: the {info['split']} motion whose caption is nearest (MiniLM sentence "
                 f"cosine) to the prompt, cut to the requested length ({info['captions']} distinct captions)")
@@ -348,7 +361,8 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
             continue
         log(f"[generation] {key}: {describe(row)}")
         t0 = time.perf_counter()
-        metrics = evaluate_row(test, evaluator, protocol, generate=row.generate, cache=cache, groups=contents)
+        metrics = evaluate_row(test, evaluator, protocol, generate=row.generate, transform=row.transform,
+                               cache=cache, groups=contents)
         entry = {"name": spec.get("title", key), "key": key, "description": describe(row), "metrics": metrics,
                  "generator": row.info, "seconds": time.perf_counter() - t0}
         if row.generate is not None:
@@ -423,7 +437,7 @@ def estimate(config: dict, *, data: Path, rows: list[str] | None, random_init: b
               "tokens_per_motion": tokens,
               "planned_generations_per_generator": planned, "rows": {}}
     for key, spec in config["rows"].items():
-        if (rows and key not in rows) or spec["kind"] in ("real", "retrieval"):
+        if (rows and key not in rows) or spec["kind"] in ("real", "retrieval", "reconstruction"):
             continue
         row = build_row(key, spec, text=text, data=data, batch_size=batch_size, random_init=random_init)
         row.generate(captions[:2], lengths[:2], np.random.default_rng(1))     # warm-up

@@ -59,6 +59,14 @@ def reconstruct(model: MotionVQ, motion: np.ndarray) -> np.ndarray:
     return model.decode(model.encode(x))[0].numpy()
 
 
+def round_trip(model: MotionVQ, motion: np.ndarray) -> np.ndarray:
+    """The whole motion through the tokens, same length out: padded with its last frame to a multiple of
+    4 (as a generator makes ceil(T / 4) tokens and is cut to T frames), then cut back."""
+    pad = -len(motion) % DOWNSAMPLE
+    padded = np.concatenate([motion, np.repeat(motion[-1:], pad, 0)]) if pad else motion
+    return reconstruct(model, np.ascontiguousarray(padded, dtype=np.float32))[: len(motion)]
+
+
 @torch.no_grad()
 def features(model: MotionVQ, windows: np.ndarray, batch: int = 256) -> np.ndarray:
     """[W, 64, 18, 2] -> [W, D]: the encoder's latents before quantisation, mean-pooled."""
