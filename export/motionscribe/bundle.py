@@ -79,8 +79,9 @@ def _describe(name: str, ckpt: Checkpoint) -> str:
     return f"{name}: {where}, step {ckpt.step}{unfinished}"
 
 
-def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionVQ], list[str]]:
-    models, notes = {}, []
+def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionVQ], list[str], dict[str, str]]:
+    """(models, provenance notes, sha256 of each checkpoint file) by tokenizer id."""
+    models, notes, digests = {}, [], {}
     for item in config["tokenizers"]:
         path = find_checkpoint(resolve(item["checkpoint"]), allow_latest)
         if path is None:
@@ -88,8 +89,9 @@ def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionV
                               + ("" if allow_latest else " (--allow-latest takes latest.pt)"))
         ckpt = load_checkpoint(path)
         models[item["id"]] = tokenizer_from_state(ckpt.state)
+        digests[item["id"]] = sha256_file(path)
         notes.append(_describe(f"tokenizer {item['id']}", ckpt))
-    return models, notes
+    return models, notes, digests
 
 
 def _module(ckpt: Checkpoint, config_cls, model_cls):
@@ -98,8 +100,15 @@ def _module(ckpt: Checkpoint, config_cls, model_cls):
     return model.eval()
 
 
-def _check_generator(item: dict, model, tokenizer: MotionVQ, text_hidden: int) -> None:
+def _check_generator(item: dict, ckpt: Checkpoint, model, tokenizer: MotionVQ, tokenizer_sha: str | None,
+                     text_hidden: int) -> None:
     cfg = model.config
+    trained_on = ckpt.state["config"].get("train", {}).get("inputs", {}).get("tokenizer_sha256")
+    if trained_on and tokenizer_sha and trained_on != tokenizer_sha:
+        # same shapes, other codes: the bundle would decode the generator's tokens into the wrong motions
+        raise BundleError(f"generator {item['id']}: trained on the tokens of another tokenizer checkpoint "
+                          f"(sha256 {trained_on[:12]}...) than tokenizer {item['tokenizer']}'s "
+                          f"({tokenizer_sha[:12]}...); retrain it over these tokens or name its tokenizer")
     if cfg.codebook_size != tokenizer.config.codebook_size:
         raise BundleError(f"generator {item['id']}: codebook {cfg.codebook_size} != tokenizer {item['tokenizer']}'s "
                           f"{tokenizer.config.codebook_size}")
@@ -111,7 +120,7 @@ def _check_generator(item: dict, model, tokenizer: MotionVQ, text_hidden: int) -
 
 
 def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionVQ], text_hidden: int,
-                      allow_latest: bool) -> tuple[list[dict], list[str]]:
+                      allow_latest: bool, tokenizer_shas: dict[str, str] | None = None) -> tuple[list[dict], list[str]]:
     """Generators whose checkpoints exist, exported; a note for each one exported or left out."""
     entries, notes = [], []
     for item in config.get("generators", []):
@@ -126,14 +135,15 @@ def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionV
             continue
         ckpt = load_checkpoint(path)
         tokenizer = tokenizers[item["tokenizer"]]
+        tokenizer_sha = (tokenizer_shas or {}).get(item["tokenizer"])
         if item["kind"] == "autoregressive":
             model = _module(ckpt, ARConfig, ARTransformer)
-            _check_generator(item, model, tokenizer, text_hidden)
+            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
             entries.append(bundle_parts.export_autoregressive(out_dir, item["id"], item["title"], item["tokenizer"],
                                                               model, item.get("defaults", {})))
         elif item["kind"] == "masked":
             model = _module(ckpt, MaskedConfig, MaskedTransformer)
-            _check_generator(item, model, tokenizer, text_hidden)
+            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
             length = None
             if length_path is not None:
                 length_ckpt = load_checkpoint(length_path)
@@ -240,10 +250,10 @@ def build_bundle(config: dict, out_dir: str | Path, allow_latest: bool = False) 
     out_dir.mkdir(parents=True, exist_ok=True)
     text_dir = resolve(config["text_encoder"])
     text_encoder = shared_text_encoder(text_dir, out_dir)
-    tokenizers, notes = load_tokenizers(config, allow_latest)
+    tokenizers, notes, tokenizer_shas = load_tokenizers(config, allow_latest)
     tokenizer_entries = bundle_parts.export_tokenizers(out_dir, tokenizers)
     generators, generator_notes = export_generators(config, out_dir, tokenizers, text_encoder["hidden_size"],
-                                                    allow_latest)
+                                                    allow_latest, tokenizer_shas)
     motion = config["motion"]
     mean, std = shared_normalisation(tokenizers)
     manifest = build_manifest(

@@ -140,6 +140,22 @@ def test_generator_over_the_wrong_codebook_is_refused(workspace):
         build_bundle(workspace["config"], workspace["out"])
 
 
+def test_generator_trained_on_another_tokenizer_checkpoint_is_refused(workspace):
+    """Same codebook size and columns, other codes: only the recorded sha256 tells them apart."""
+    from motionscribe.manifest import sha256_file
+
+    ckpt = workspace["ckpt"]
+    path = _save(ckpt / "ar_tiny" / "final.pt", ARTransformer(ARConfig.load(config_path("ar_tiny"))), "ar_tiny")
+    state = torch.load(path, weights_only=False)
+    state["config"]["train"]["inputs"] = {"tokenizer_sha256": "0" * 64}
+    torch.save(state, path)
+    with pytest.raises(BundleError, match="generator ar_conv2d: trained on the tokens of another tokenizer"):
+        build_bundle(workspace["config"], workspace["out"])
+    state["config"]["train"]["inputs"] = {"tokenizer_sha256": sha256_file(ckpt / "vq_conv2d_tiny" / "final.pt")}
+    torch.save(state, path)
+    assert build_bundle(workspace["config"], workspace["out"])["generators"][0]["id"] == "ar_conv2d"
+
+
 def test_missing_tokenizer_checkpoint_and_latest_fallback(workspace):
     final = workspace["ckpt"] / "vq_conv2d_tiny" / "final.pt"
     final.rename(final.with_name("latest.pt"))
