@@ -274,7 +274,7 @@ def test_reconstruction_rows_score_the_real_motions_through_the_tokens(ws):
     spec = {"kind": "reconstruction", "title": "reconstruction", "tokenizer": str(ws["paths"]["vq_joint2d_c6_tiny"])}
     row = generation.build_row("recon", spec, text=ws["text"], data=ws["data"], batch_size=2)
     assert row.generate is None and row.info["tokenizer_step"] is not None
-    assert "ceiling" in generation.describe(row)
+    assert "what these tokens keep" in generation.describe(row)
     motion = np.random.default_rng(0).normal(size=(13, 18, 2)).astype(np.float32)
     out = row.transform(motion)
     assert out.shape == motion.shape                     # 13 frames in, 13 out (4 tokens decoded, then cut)

@@ -216,8 +216,8 @@ def describe(row: Row) -> str:
         return "the real test motions, each with one of its own captions (the ceiling)"
     if row.spec["kind"] == "reconstruction":
         return (f"the real test motions through `{info['tokenizer']}` (step {info['tokenizer_step']}): encoded, "
-                f"quantised and decoded. No generator over these tokens can be expected to beat it by much: it "
-                f"is the tokens' ceiling")
+                f"quantised and decoded: what these tokens keep of the real motions (a generator over them "
+                f"writes its motions in them)")
     if row.spec["kind"] == "retrieval":
         return (f"non-learned baseline: the {info['split']} motion whose caption is nearest (MiniLM sentence "
                 f"cosine) to the prompt, cut to the requested length ({info['captions']} distinct captions)")
