@@ -100,11 +100,11 @@ def _module(ckpt: Checkpoint, config_cls, model_cls):
     return model.eval()
 
 
-def _check_generator(item: dict, ckpt: Checkpoint, model, tokenizer: MotionVQ, tokenizer_sha: str | None,
+def _check_generator(item: dict, ckpt: Checkpoint, model, tokenizer: MotionVQ, tokenizer_sha: str,
                      text_hidden: int) -> None:
     cfg = model.config
     trained_on = ckpt.state["config"].get("train", {}).get("inputs", {}).get("tokenizer_sha256")
-    if trained_on and tokenizer_sha and trained_on != tokenizer_sha:
+    if trained_on and trained_on != tokenizer_sha:
         # same shapes, other codes: the bundle would decode the generator's tokens into the wrong motions
         raise BundleError(f"generator {item['id']}: trained on the tokens of another tokenizer checkpoint "
                           f"(sha256 {trained_on[:12]}...) than tokenizer {item['tokenizer']}'s "
@@ -120,7 +120,7 @@ def _check_generator(item: dict, ckpt: Checkpoint, model, tokenizer: MotionVQ, t
 
 
 def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionVQ], text_hidden: int,
-                      allow_latest: bool, tokenizer_shas: dict[str, str] | None = None) -> tuple[list[dict], list[str]]:
+                      allow_latest: bool, tokenizer_shas: dict[str, str]) -> tuple[list[dict], list[str]]:
     """Generators whose checkpoints exist, exported; a note for each one exported or left out."""
     entries, notes = [], []
     for item in config.get("generators", []):
@@ -135,7 +135,7 @@ def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionV
             continue
         ckpt = load_checkpoint(path)
         tokenizer = tokenizers[item["tokenizer"]]
-        tokenizer_sha = (tokenizer_shas or {}).get(item["tokenizer"])
+        tokenizer_sha = tokenizer_shas[item["tokenizer"]]
         if item["kind"] == "autoregressive":
             model = _module(ckpt, ARConfig, ARTransformer)
             _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)

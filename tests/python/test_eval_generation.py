@@ -362,7 +362,8 @@ def test_tables_render_from_the_results_file(results, tmp_path):
     doc, table, path = results
     assert table == generation_tables.generation_markdown(path)
     for needle in ("| real motions |", "| AR (conv1d tokens) |", "| masked (joint2d tokens) |",
-                   "| retrieval baseline |", "| reconstruction (joint2d tokens) |", "### Top-3 R-precision by content", "| wave-left-hand |",
+                   "| retrieval baseline |", "| reconstruction (joint2d tokens) |",
+                   "### Top-3 R-precision by content", "| wave-left-hand |",
                    "### Generation time", "### Paraphrase generalisation", "ceiling"):
         assert needle in table, needle
     fid = doc["rows"][1]["metrics"]["fid"]

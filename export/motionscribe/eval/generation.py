@@ -171,12 +171,10 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         return Row(key, spec, NearestCaptionRetrieval(index, text),
                    {"kind": kind, "split": split, "captions": len(index.captions),
                     "items": sum(len(i) for i in index.items)})
-    if kind == "reconstruction":
-        paths = {} if random_init else {"tokenizer": resolve_tokenizer(spec["tokenizer"], None, key)}
-        tokenizer, tok_state = (_random_tokenizer(spec["tokenizer"]) if random_init
-                                else _load_tokenizer(paths["tokenizer"]))
-        return Row(key, spec, info={"kind": kind, "tokenizer": relative(paths.get("tokenizer", Path("random-init"))),
-                                    "tokenizer_step": tok_state.get("step")},
+    if kind == "reconstruction":                  # never timed, so never built with random_init (estimate)
+        path = resolve_tokenizer(spec["tokenizer"], None, key)
+        tokenizer, tok_state = _load_tokenizer(path)
+        return Row(key, spec, info={"kind": kind, "tokenizer": relative(path), "tokenizer_step": tok_state.get("step")},
                    transform=lambda motion: round_trip(tokenizer, motion))
     if kind not in ("autoregressive", "masked"):
         raise SystemExit(f"{key}: unknown row kind {kind!r}")

@@ -24,6 +24,7 @@ import torch
 from ..data.dataset import MotionDataset
 from ..models.vq import DOWNSAMPLE, MotionVQ, build_tokenizer
 from ..skeleton import JOINTS
+from ..train.tokens import pad_to_multiple
 from .metrics import diversity, fid, mean_and_interval
 from .protocol import code_version
 
@@ -62,8 +63,7 @@ def reconstruct(model: MotionVQ, motion: np.ndarray) -> np.ndarray:
 def round_trip(model: MotionVQ, motion: np.ndarray) -> np.ndarray:
     """The whole motion through the tokens, same length out: padded with its last frame to a multiple of
     4 (as a generator makes ceil(T / 4) tokens and is cut to T frames), then cut back."""
-    pad = -len(motion) % DOWNSAMPLE
-    padded = np.concatenate([motion, np.repeat(motion[-1:], pad, 0)]) if pad else motion
+    padded = pad_to_multiple(motion)
     return reconstruct(model, np.ascontiguousarray(padded, dtype=np.float32))[: len(motion)]
 
 

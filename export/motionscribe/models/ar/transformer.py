@@ -147,8 +147,8 @@ class ARStep(nn.Module):
     [layers, B, heads, 1, head_dim] for the caller to write at slot `step` (`sampling.write_slot`).
 
     Returning the one new slot instead of the whole updated cache halves what crosses into and out of the
-    WASM heap at every step and drops the per-layer blend over the cache (49 guided steps in Chromium: 227 ms
-    before, 167 ms after; docs/results/browser_speed.md).
+    WASM heap at every step and drops the per-layer blend over the cache (the two step graphs side by side in
+    Chromium: docs/results/browser_speed.md).
     """
 
     def __init__(self, model: ARTransformer):
