@@ -6,13 +6,13 @@ records and the contract (contracts/README.md) requires for its role.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 import jsonschema
 import onnx
 
+from .checksum import sha256_file
 from .skeleton import CONTRACTS_DIR
 
 SCHEMA_PATH = CONTRACTS_DIR / "manifest.schema.json"
@@ -44,14 +44,6 @@ class BundleError(ValueError):
 
 def load_schema() -> dict:
     return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
-
-
-def sha256_file(path: str | Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def _tensor_info(value_info) -> dict:

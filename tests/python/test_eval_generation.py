@@ -469,7 +469,7 @@ def test_missing_checkpoints_stop_the_run_unless_allowed(ws, tmp_path):
 def test_the_tokenizer_is_the_one_the_generator_was_trained_on(ws, tmp_path):
     import shutil
 
-    from motionscribe.train.tokens import sha256
+    from motionscribe.checksum import sha256_file
 
     run = tmp_path / "vq_run"
     run.mkdir()
@@ -478,7 +478,7 @@ def test_the_tokenizer_is_the_one_the_generator_was_trained_on(ws, tmp_path):
     torch.manual_seed(9)
     _save(run / "final.pt", build_tokenizer(config), config, step=9)           # a later, different tokenizer
     ar_config = {**json.loads(config_path("ar_tiny").read_text()),
-                 "train": {"inputs": {"tokenizer_sha256": sha256(run / "latest.pt")}}}
+                 "train": {"inputs": {"tokenizer_sha256": sha256_file(run / "latest.pt")}}}
     path = _save(tmp_path / "ar.pt", ARTransformer(ARConfig.from_dict(ar_config)), ar_config)
     spec = {"kind": "autoregressive", "checkpoint": str(path), "tokenizer": str(run)}
     row = generation.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2)

@@ -9,7 +9,8 @@ import onnxruntime as ort
 import pytest
 import torch
 
-from motionscribe.text.export import DEFAULT_BUNDLE, REPO_ROOT, INT8_FILE, _symmetric_int8, sha256
+from motionscribe.checksum import sha256_file
+from motionscribe.text.export import DEFAULT_BUNDLE, REPO_ROOT, INT8_FILE, _symmetric_int8
 from motionscribe.text.goldens import load_goldens
 from motionscribe.text.minilm import SentenceEncoder
 
@@ -44,7 +45,7 @@ def test_int8_bundle_holds_cosine_on_every_golden(goldens, encoder):
     meta, embeddings = goldens
     path = DEFAULT_BUNDLE / INT8_FILE
     entry = json.loads((DEFAULT_BUNDLE / "text_encoder.json").read_text())["manifest_entry"]
-    assert entry["onnx"]["sha256"] == sha256(path) and entry["onnx"]["bytes"] == path.stat().st_size < 30e6
+    assert entry["onnx"]["sha256"] == sha256_file(path) and entry["onnx"]["bytes"] == path.stat().st_size < 30e6
     options = ort.SessionOptions()
     options.intra_op_num_threads = 1
     session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])

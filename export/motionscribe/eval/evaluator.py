@@ -10,7 +10,6 @@ config's version string identify the evaluator in every results file.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,6 +19,8 @@ import numpy as np
 import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
+
+from ..checksum import sha256_file
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_CONFIG = REPO_ROOT / "export" / "configs" / "evaluator.json"
@@ -129,16 +130,12 @@ def pad_motions(motions: Sequence[np.ndarray], max_frames: int) -> tuple[torch.T
     return batch, lengths
 
 
-def file_sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def save_weights(model: EvaluatorModel, path: Path) -> str:
     """Weights only (no optimiser state), with the config in the file's metadata; returns the sha256."""
     path.parent.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().contiguous() for k, v in model.state_dict().items()}
     save_file(state, str(path), metadata={"config": json.dumps(asdict(model.cfg))})
-    return file_sha256(path)
+    return sha256_file(path)
 
 
 class Evaluator:
@@ -152,7 +149,7 @@ class Evaluator:
         self.model = EvaluatorModel(self.cfg)
         self.model.load_state_dict(load_file(str(weights)))
         self.model.eval().requires_grad_(False)
-        self.sha256 = file_sha256(weights)
+        self.sha256 = sha256_file(weights)
         self.version = self.cfg.version
         self.batch_size = batch_size
         self._sentence_encoder = sentence_encoder

@@ -30,7 +30,8 @@ from ..models import config_path
 from ..sampling import SamplerSettings
 from ..train.runtime import load_config
 from ..train.textcache import TextCache, cache_dir
-from ..train.tokens import MAX_FRAMES, sha256
+from ..checksum import sha256_file
+from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
 from .generators import (ARSampler, MaskedSampler, NearestCaptionRetrieval, TextFeatures, Timer, TokenGenerator,
                          frames_to_tokens, load_ar, load_length_estimator, load_masked, retrieval_index)
@@ -109,7 +110,7 @@ def resolve_tokenizer(ref: str, trained_sha: str | None, key: str, check_sha: bo
     if not trained_sha:
         return existing[0]
     for candidate in existing:
-        if sha256(candidate) == trained_sha:
+        if sha256_file(candidate) == trained_sha:
             return candidate
     if check_sha:
         raise SystemExit(f"{key}: no tokenizer checkpoint among {', '.join(relative(c) for c in existing)} is the one "

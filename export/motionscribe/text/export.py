@@ -16,7 +16,6 @@ onnxruntime (native and web) constant-folds at session creation, so inference ru
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -26,6 +25,7 @@ import onnx
 import torch
 from onnx import helper, numpy_helper
 
+from motionscribe.checksum import sha256_file
 from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, load_encoder, model_dir
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
@@ -93,9 +93,6 @@ def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
     return model
 
 
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
 
 def _tokenizer_files(bundle_dir: Path) -> None:
     """tokenizer.json / config / special tokens for transformers.js, truncating at MAX_TOKENS, no fixed padding."""
@@ -145,7 +142,7 @@ def write_browser_bundle(fp32_path: Path, bundle_dir: Path) -> dict:
         "pooling": "mean",
         "onnx": {
             "file": INT8_FILE,
-            "sha256": sha256(int8_path),
+            "sha256": sha256_file(int8_path),
             "bytes": int8_path.stat().st_size,
             "opset": OPSET,
             "inputs": [{"name": "input_ids", "dtype": "int64", "shape": ["B", "L"]},

@@ -19,7 +19,6 @@ The cache is rebuilt when the tokenizer checkpoint changes (its sha256).
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from ..checksum import sha256_file
 from ..data.dataset import MotionDataset
 from ..models.vq import DOWNSAMPLE, MotionVQ, build_tokenizer
 
@@ -75,12 +75,6 @@ def load_tokenizer(path: Path) -> tuple[MotionVQ, dict]:
     return vq.eval(), state
 
 
-def sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def pieces(frames: int, max_frames: int = MAX_FRAMES) -> list[tuple[int, int]]:
@@ -161,7 +155,7 @@ def load(data: str | Path, tokenizer: str, checkpoints: str | Path, splits=SPLIT
          max_frames: int = MAX_FRAMES, device=None) -> tuple[dict, dict[str, TokenSet]]:
     """(meta, {split: TokenSet}) from the cache, encoding first when the cache is missing or stale."""
     ckpt = resolve_checkpoint(tokenizer, checkpoints)
-    digest = sha256(ckpt)
+    digest = sha256_file(ckpt)
     vq, state = load_tokenizer(ckpt)
     name = state["config"].get("name") or ckpt.parent.name
     path = cache_path(data, name)
