@@ -2,10 +2,11 @@
 // or `npm run bench:browser`). For every generator of the bundle it times token generation for
 // export/configs/browser_budgets.json's duration with the generator's default sampling, as the app runs it
 // (Web Worker, WASM, cross-origin isolated), and writes export/results/browser_speed.json (or BENCH_OUT, with
-// BENCH_LABEL naming what was measured: a baseline checkout, say).
+// BENCH_LABEL naming what was measured: a baseline checkout, say). BENCH_THREADS=1,2 measures each ONNX
+// Runtime thread count in turn (the page's ?threads=); unset, the app's default.
 import { readFileSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
-import { expect, test } from '@playwright/test';
+import { expect, test, type Page } from '@playwright/test';
 
 test.skip(!process.env.BENCH, 'set BENCH=1 to run the browser speed benchmark');
 
@@ -19,15 +20,38 @@ function median(values: number[]): number {
   return sorted.length % 2 ? sorted[mid] : (sorted[mid - 1] + sorted[mid]) / 2;
 }
 
+const threadCounts: (number | undefined)[] = process.env.BENCH_THREADS ? process.env.BENCH_THREADS.split(',').map(Number) : [undefined];
+if (threadCounts.some((n) => n !== undefined && !(Number.isInteger(n) && n >= 1))) {
+  throw new Error(`BENCH_THREADS must list whole numbers >= 1, such as 1,2; got "${process.env.BENCH_THREADS}"`);
+}
+
 test('generation time per generator in the browser', async ({ page }) => {
-  test.setTimeout(600_000);
+  test.setTimeout(300_000 * threadCounts.length);
   const loadBefore = os.loadavg()[0];
-  await page.goto(`/?models=${models}`);
-  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible({ timeout: 120_000 });
-  const browser = await page.evaluate(() => ({ isolated: globalThis.crossOriginIsolated, cores: navigator.hardwareConcurrency }));
   const manifest = await (await page.request.get(`/models/${models}/manifest.json`)).json();
   const rows = [];
-  for (const gen of manifest.generators as { id: string; kind: string; defaults: Record<string, number> }[]) {
+  let browser = {};
+  for (const asked of threadCounts) {
+    await page.goto(`/?models=${models}${asked ? `&threads=${asked}` : ''}`);
+    await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible({ timeout: 120_000 });
+    browser = await page.evaluate(() => ({ isolated: globalThis.crossOriginIsolated, cores: navigator.hardwareConcurrency }));
+    const shown = /(\d+) threads?\)/.exec((await page.getByLabel('Model bundle').textContent()) ?? '');
+    const threads = shown ? Number(shown[1]) : null;
+    if (asked) expect(threads, `the page runs ${asked} threads`).toBe(asked);
+    rows.push(...await measure(page, manifest, threads));
+  }
+  const result = {
+    label: process.env.BENCH_LABEL ?? 'this checkout', bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
+    host: { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] },
+    measured_at: new Date().toISOString(), rows,
+  };
+  writeFileSync(process.env.BENCH_OUT ?? 'export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);
+  expect(rows.length).toBe(manifest.generators.length * threadCounts.length);
+});
+
+async function measure(page: Page, manifest: { generators: { id: string; kind: string; defaults: Record<string, number> }[] }, threads: number | null) {
+  const rows = [];
+  for (const gen of manifest.generators) {
     await page.getByLabel('Generator').selectOption(gen.id);
     await page.getByRole('radio').nth(1).check();
     await page.getByLabel('Seconds').fill(String(config.seconds));
@@ -48,15 +72,9 @@ test('generation time per generator in the browser', async ({ page }) => {
       await page.getByLabel('Describe a motion').fill(`a person walks forward happily ${i}`);  // a new prompt: no cache hit
     }
     rows.push({
-      generator: gen.id, kind: gen.kind, defaults: gen.defaults, runs,
+      generator: gen.id, kind: gen.kind, threads, defaults: gen.defaults, runs,
       median_tokens_ms: median(runs.map((r) => r.tokens_ms)), median_total_ms: median(runs.map((r) => r.total_ms)),
     });
   }
-  const result = {
-    label: process.env.BENCH_LABEL ?? 'this checkout', bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
-    host: { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] },
-    measured_at: new Date().toISOString(), rows,
-  };
-  writeFileSync(process.env.BENCH_OUT ?? 'export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);
-  expect(rows.length).toBe(manifest.generators.length);
-});
+  return rows;
+}

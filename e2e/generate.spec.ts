@@ -102,6 +102,17 @@ test('an unknown bundle id shows which bundles exist', async ({ page }) => {
   await expect(page.getByRole('button', { name: 'Generate' })).toBeDisabled();
 });
 
+test('?threads= sets the engine threads, and a bad value is named', async ({ page }) => {
+  await page.goto('/?models=fixtures&threads=1');
+  await waitForReady(page);
+  await expect(page.getByLabel('Model bundle')).toContainText('1 thread)');
+  await generate(page, 'a person walks forward');
+  await waitForGenerated(page);
+
+  await page.goto('/?models=fixtures&threads=lots');
+  await expect(page.getByTestId('error')).toContainText('?threads= must be a whole number from 1 to 64, got "lots"');
+});
+
 test('a broken manifest is reported by field and file', async ({ page }) => {
   await page.context().route('**/models/fixtures/manifest.json', async (route) => {
     const response = await route.fetch();

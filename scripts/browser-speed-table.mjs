@@ -6,7 +6,8 @@ import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 const result = JSON.parse(readFileSync('export/results/browser_speed.json', 'utf8'));
 const BASELINE = 'export/results/browser_speed_baseline.json';
 const baseline = existsSync(BASELINE) ? JSON.parse(readFileSync(BASELINE, 'utf8')) : null;
-const before = (id) => baseline?.rows.find((r) => r.generator === id);
+// a baseline row with the same generator, at the same thread count where both files record one
+const before = (row) => baseline?.rows.find((r) => r.generator === row.generator && (r.threads == null || row.threads == null || r.threads === row.threads));
 const budgets = JSON.parse(readFileSync('export/configs/browser_budgets.json', 'utf8')).budgets_ms;
 const settings = (d) => Object.entries(d).map(([k, v]) => `${k} ${v}`).join(', ');
 const lines = [
@@ -19,14 +20,14 @@ const lines = [
   'Times are the app\'s own (the worker\'s timings), medians over the runs after one warm-up.',
   ...(baseline ? ['', `Baseline: ${baseline.label}, measured the same way (${baseline.measured_at}, host load ${baseline.host.load_1min_before.toFixed(2)}).`] : []),
   '',
-  `| generator | what is timed | sampling | token generation (median ms) |${baseline ? ' baseline (median ms) |' : ''} budget (ms) | met | whole request (median ms) | runs (token ms) |`,
-  `| --- | --- | --- | --- |${baseline ? ' --- |' : ''} --- | --- | --- | --- |`,
+  `| generator | threads | what is timed | sampling | token generation (median ms) |${baseline ? ' baseline (median ms) |' : ''} budget (ms) | met | whole request (median ms) | runs (token ms) |`,
+  `| --- | --- | --- | --- | --- |${baseline ? ' --- |' : ''} --- | --- | --- | --- |`,
 ];
 for (const row of result.rows) {
   const budget = budgets[row.kind];
   const met = row.median_tokens_ms <= budget.tokens_ms ? 'yes' : 'no';
-  const base = baseline ? ` ${before(row.generator)?.median_tokens_ms.toFixed(0) ?? '–'} |` : '';
-  lines.push(`| ${row.generator} | ${budget.what} | ${settings(row.defaults)} | ${row.median_tokens_ms.toFixed(0)} |${base} ${budget.tokens_ms} | ${met} | ` +
+  const base = baseline ? ` ${before(row)?.median_tokens_ms.toFixed(0) ?? '–'} |` : '';
+  lines.push(`| ${row.generator} | ${row.threads ?? '–'} | ${budget.what} | ${settings(row.defaults)} | ${row.median_tokens_ms.toFixed(0)} |${base} ${budget.tokens_ms} | ${met} | ` +
     `${row.median_total_ms.toFixed(0)} | ${row.runs.map((r) => r.tokens_ms).join(', ')} |`);
 }
 writeFileSync('docs/results/browser_speed.md', `${lines.join('\n')}\n`);

@@ -3,6 +3,7 @@ import { useEffect, useRef, useState } from 'react';
 import type { Manifest } from '../contracts/manifest';
 import { EngineClient } from '../worker/client';
 import { resolveBundle } from './bundles';
+import { requestedThreads } from './threads';
 import { describeError } from './errors';
 
 export type BundleState =
@@ -22,12 +23,13 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
     setClient(engine);
     (async () => {
       try {
+        const threads = requestedThreads(search);
         const entry = await resolveBundle(search);
         setBundle({ state: 'loading', message: `Loading ${entry.title}…` });
-        const { manifest, threads } = await engine.load(entry.manifestUrl, (p) => {
+        const loaded = await engine.load(entry.manifestUrl, (p) => {
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
-        });
-        setBundle({ state: 'ready', manifest, threads });
+        }, threads);
+        setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads });
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });
       }

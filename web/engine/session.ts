@@ -11,11 +11,20 @@ export interface RuntimeOptions {
   numThreads?: number;
 }
 
-/** Threads ORT may use: several only when cross-origin isolated (SharedArrayBuffer), capped at 4. */
-export function defaultThreadCount(): number {
+/** Most threads ORT may use here: 1 unless cross-origin isolated (SharedArrayBuffer), else the cores, capped at 4. */
+export function maxThreadCount(): number {
   const isolated = (globalThis as { crossOriginIsolated?: boolean }).crossOriginIsolated === true;
   const cores = globalThis.navigator?.hardwareConcurrency ?? 1;
   return isolated ? Math.max(1, Math.min(4, cores)) : 1;
+}
+
+/**
+ * Threads ORT uses unless told otherwise: half the cores (ORT-web's own default), capped as maxThreadCount.
+ * Its pool spins while it waits, so taking every core starves the page and the browser beside it.
+ */
+export function defaultThreadCount(): number {
+  const cores = globalThis.navigator?.hardwareConcurrency ?? 1;
+  return Math.max(1, Math.min(maxThreadCount(), Math.ceil(cores / 2)));
 }
 
 let configured = false;

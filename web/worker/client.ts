@@ -49,8 +49,9 @@ export class EngineClient {
     });
   }
 
-  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void): Promise<{ manifest: Manifest; threads: number }> {
-    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl }, onProgress as Pending['onProgress']);
+  /** `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default. */
+  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number): Promise<{ manifest: Manifest; threads: number }> {
+    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads }, onProgress as Pending['onProgress']);
     if (msg.type !== 'loaded') throw new Error(`Unexpected reply ${msg.type}`);
     return { manifest: msg.manifest, threads: msg.threads };
   }

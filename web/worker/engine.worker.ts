@@ -3,14 +3,15 @@
 import { ManifestError } from '../contracts/manifest';
 import { Engine, GenerateRequestError } from '../engine/engine';
 import { LoadError } from '../engine/loader';
-import { ModelLoadError, defaultThreadCount } from '../engine/session';
+import { ModelLoadError, defaultThreadCount, maxThreadCount } from '../engine/session';
 import { TextInputError } from '../engine/text';
+import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
 
 declare const self: DedicatedWorkerGlobalScope;
 
-const threads = defaultThreadCount();
-const runtime = { wasmPaths: new URL(`${import.meta.env.BASE_URL}ort/`, self.location.origin).href, numThreads: threads };
+const wasmPaths = new URL(`${import.meta.env.BASE_URL}ort/`, self.location.origin).href;
+const PROGRESS_INTERVAL_MS = 50;
 let engine: Engine | null = null;
 
 function post(message: WorkerResponse, transfer: Transferable[] = []): void {
@@ -27,9 +28,10 @@ function kindOf(err: unknown): ErrorKind {
 }
 
 async function handle(msg: WorkerRequest): Promise<void> {
-  const progress = (p: Extract<WorkerResponse, { type: 'progress' }>['progress']) => post({ type: 'progress', id: msg.id, progress: p });
+  const progress = throttleProgress((p) => post({ type: 'progress', id: msg.id, progress: p }), PROGRESS_INTERVAL_MS);
   if (msg.type === 'load') {
-    const loaded = await Engine.load(msg.manifestUrl, { runtime, onProgress: progress });
+    const threads = Math.min(msg.threads ?? defaultThreadCount(), maxThreadCount());
+    const loaded = await Engine.load(msg.manifestUrl, { runtime: { wasmPaths, numThreads: threads }, onProgress: progress });
     engine = loaded;
     post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
     return;

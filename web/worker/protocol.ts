@@ -6,7 +6,7 @@ import type {
 } from '../engine/engine';
 
 export type WorkerRequest =
-  | { type: 'load'; id: number; manifestUrl: string }
+  | { type: 'load'; id: number; manifestUrl: string; threads?: number }
   | { type: 'generate'; id: number; request: GenerateRequest }
   | { type: 'reconstruct'; id: number; request: ReconstructRequest };
 
