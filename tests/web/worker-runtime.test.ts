@@ -17,9 +17,9 @@ describe('thread count', () => {
     }
   });
 
-  it('defaults to half the cores when isolated, and one thread when not', () => {
+  it('defaults to every core up to 4 when isolated, and one thread when not', () => {
     vi.stubGlobal('crossOriginIsolated', true);
-    for (const [cores, want, max] of [[1, 1, 1], [2, 1, 2], [4, 2, 4], [8, 4, 4], [16, 4, 4]]) {
+    for (const [cores, want, max] of [[1, 1, 1], [2, 2, 2], [4, 4, 4], [8, 4, 4], [16, 4, 4]]) {
       vi.stubGlobal('navigator', { hardwareConcurrency: cores });
       expect([defaultThreadCount(), maxThreadCount()]).toEqual([want, max]);
     }

@@ -19,12 +19,12 @@ export function maxThreadCount(): number {
 }
 
 /**
- * Threads ORT uses unless told otherwise: half the cores (ORT-web's own default), capped as maxThreadCount.
- * Its pool spins while it waits, so taking every core starves the page and the browser beside it.
+ * Threads ORT uses unless told otherwise: all it may (maxThreadCount). ORT-web's own default is half the
+ * cores, but on 2 cores one thread made the 10 guided masked iterations much slower in Chromium and the AR
+ * steps no faster (export/results/browser_speed.json: each generator at 1 and 2 threads).
  */
 export function defaultThreadCount(): number {
-  const cores = globalThis.navigator?.hardwareConcurrency ?? 1;
-  return Math.max(1, Math.min(maxThreadCount(), Math.ceil(cores / 2)));
+  return maxThreadCount();
 }
 
 let configured = false;
