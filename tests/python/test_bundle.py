@@ -197,5 +197,5 @@ def test_the_bandai_bundle_config_is_non_commercial_and_default_only_with_genera
     if config["default"]:  # the app's default bundle must be able to generate
         assert config["generators"] and all((EXPORT_DIR / g["checkpoint"]).is_file() for g in config["generators"])
     for item in config["tokenizers"]:   # finished runs only (export/checkpoints/README.md), never latest.pt
-        assert item["checkpoint"].endswith(("/final.pt", "/retrained.pt")) and (EXPORT_DIR / item["checkpoint"]).is_file()
+        assert item["checkpoint"].endswith("/final.pt") and (EXPORT_DIR / item["checkpoint"]).is_file()
     assert (EXPORT_DIR / config["text_encoder"] / "text_encoder.json").is_file()
