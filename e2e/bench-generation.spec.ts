@@ -14,6 +14,25 @@ const config = JSON.parse(readFileSync('export/configs/browser_budgets.json', 'u
 const models = process.env.MODELS ?? 'bandai';
 const STATUS = /Generated (.+?) in (\d+) ms \(text (\d+), tokens (\d+), decode (\d+)\)/;
 
+/**
+ * A fixed arithmetic workload timed in the page (median of 5, ms): this machine's CPU speed drifts by half
+ * between minutes, so the results file records it before and after, to read the generators' times against.
+ */
+async function speedProbe(page: Page): Promise<number> {
+  return page.evaluate(() => {
+    const a = new Float32Array(1 << 16).map((_, i) => (i % 7) * 0.1);
+    const times: number[] = [];
+    let sink = 0;
+    for (let r = 0; r < 5; r++) {
+      const t = performance.now();
+      for (let k = 0; k < 300; k++) for (let i = 0; i < a.length; i++) sink += a[i] * a[(i + k) & 0xffff];
+      times.push(performance.now() - t);
+    }
+    if (!Number.isFinite(sink)) throw new Error('speed probe overflowed');
+    return times.sort((x, y) => x - y)[2];
+  });
+}
+
 function median(values: number[]): number {
   const sorted = [...values].sort((a, b) => a - b);
   const mid = Math.floor(sorted.length / 2);
@@ -31,6 +50,7 @@ test('generation time per generator in the browser', async ({ page }) => {
   const manifest = await (await page.request.get(`/models/${models}/manifest.json`)).json();
   const rows = [];
   let browser = {};
+  let probeBefore: number | null = null;
   for (const asked of threadCounts) {
     await page.goto(`/?models=${models}${asked ? `&threads=${asked}` : ''}`);
     await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible({ timeout: 120_000 });
@@ -38,11 +58,15 @@ test('generation time per generator in the browser', async ({ page }) => {
     const shown = /(\d+) threads?\)/.exec((await page.getByLabel('Model bundle').textContent()) ?? '');
     const threads = shown ? Number(shown[1]) : null;
     if (asked) expect(threads, `the page runs ${asked} threads`).toBe(asked);
+    probeBefore ??= await speedProbe(page);
     rows.push(...await measure(page, manifest, threads));
   }
   const result = {
     label: process.env.BENCH_LABEL ?? 'this checkout', bundle: models, seconds: config.seconds, browser, chromium: page.context().browser()?.version(),
-    host: { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] },
+    host: {
+      cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0],
+      speed_probe_ms_before: probeBefore, speed_probe_ms_after: await speedProbe(page),
+    },
     measured_at: new Date().toISOString(), rows,
   };
   writeFileSync(process.env.BENCH_OUT ?? 'export/results/browser_speed.json', `${JSON.stringify(result, null, 1)}\n`);

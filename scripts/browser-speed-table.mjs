@@ -17,6 +17,9 @@ const lines = [
   `${result.measured_at}). Bundle \`${result.bundle}\`, ${result.seconds} s of motion, headless Chromium ${result.chromium ?? ''}, WASM,`,
   `${result.browser.isolated ? 'cross-origin isolated' : 'not isolated'}, ${result.browser.cores} cores seen by the page;`,
   `host load average ${result.host.load_1min_before.toFixed(2)} before and ${result.host.load_1min_after.toFixed(2)} after (${result.host.cpus} CPUs).`,
+  ...(result.host.speed_probe_ms_before != null
+    ? [`CPU speed probe (a fixed arithmetic loop in the page; lower is faster; it drifts on this machine): ${result.host.speed_probe_ms_before.toFixed(0)} ms before, ${result.host.speed_probe_ms_after.toFixed(0)} ms after.`]
+    : []),
   'Times are the app\'s own (the worker\'s timings), medians over the runs after one warm-up.',
   ...(baseline ? ['', `Baseline: ${baseline.label}, measured the same way (${baseline.measured_at}, host load ${baseline.host.load_1min_before.toFixed(2)}).`] : []),
   '',
