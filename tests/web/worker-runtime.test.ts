@@ -1,7 +1,7 @@
 // The worker's runtime choices: how many ORT threads (the page's ?threads= and the default) and how often
 // it reports progress to the page.
 import { afterEach, describe, expect, it, vi } from 'vitest';
-import { defaultThreadCount, maxThreadCount } from '../../web/engine/session';
+import { maxThreadCount } from '../../web/engine/session';
 import { requestedThreads } from '../../web/app/threads';
 import { throttleProgress } from '../../web/worker/progress';
 
@@ -19,13 +19,13 @@ describe('thread count', () => {
 
   it('defaults to every core up to 4 when isolated, and one thread when not', () => {
     vi.stubGlobal('crossOriginIsolated', true);
-    for (const [cores, want, max] of [[1, 1, 1], [2, 2, 2], [4, 4, 4], [8, 4, 4], [16, 4, 4]]) {
+    for (const [cores, want] of [[1, 1], [2, 2], [4, 4], [8, 4], [16, 4]]) {
       vi.stubGlobal('navigator', { hardwareConcurrency: cores });
-      expect([defaultThreadCount(), maxThreadCount()]).toEqual([want, max]);
+      expect(maxThreadCount()).toBe(want);
     }
     vi.stubGlobal('crossOriginIsolated', false);
     vi.stubGlobal('navigator', { hardwareConcurrency: 8 });
-    expect([defaultThreadCount(), maxThreadCount()]).toEqual([1, 1]);
+    expect(maxThreadCount()).toBe(1);
   });
 });
 

@@ -12,7 +12,7 @@ export function requestedThreads(search: string): number | undefined {
   const value = new URLSearchParams(search).get('threads');
   if (value === null) return undefined;
   const n = Number(value);
-  if (!/^\d+$/.test(value.trim()) || !Number.isInteger(n) || n < 1 || n > 64) {
+  if (!/^\d+$/.test(value.trim()) || n < 1 || n > 64) {
     throw new ThreadChoiceError(`?threads= must be a whole number from 1 to 64, got "${value}"`);
   }
   return n;

@@ -11,20 +11,16 @@ export interface RuntimeOptions {
   numThreads?: number;
 }
 
-/** Most threads ORT may use here: 1 unless cross-origin isolated (SharedArrayBuffer), else the cores, capped at 4. */
+/**
+ * Most threads ORT may use here, and the count it gets unless told otherwise: 1 unless cross-origin
+ * isolated (SharedArrayBuffer), else the cores, capped at 4. ORT-web's own default is half the cores, but on
+ * 2 cores one thread made the 10 guided masked iterations much slower in Chromium and the AR steps no
+ * faster (export/results/browser_speed.json: each generator at 1 and 2 threads).
+ */
 export function maxThreadCount(): number {
   const isolated = (globalThis as { crossOriginIsolated?: boolean }).crossOriginIsolated === true;
   const cores = globalThis.navigator?.hardwareConcurrency ?? 1;
   return isolated ? Math.max(1, Math.min(4, cores)) : 1;
-}
-
-/**
- * Threads ORT uses unless told otherwise: all it may (maxThreadCount). ORT-web's own default is half the
- * cores, but on 2 cores one thread made the 10 guided masked iterations much slower in Chromium and the AR
- * steps no faster (export/results/browser_speed.json: each generator at 1 and 2 threads).
- */
-export function defaultThreadCount(): number {
-  return maxThreadCount();
 }
 
 let configured = false;
@@ -36,7 +32,7 @@ let configured = false;
 export function configureRuntime(options?: RuntimeOptions): void {
   if (configured && options === undefined) return;
   options ??= {};
-  const numThreads = options.numThreads ?? defaultThreadCount();
+  const numThreads = options.numThreads ?? maxThreadCount();
   if (configured) {
     if (ort.env.wasm.numThreads !== numThreads || (options.wasmPaths ?? undefined) !== (ort.env.wasm.wasmPaths ?? undefined)) {
       throw new Error('ONNX Runtime is already configured with other settings');

@@ -3,7 +3,7 @@
 import { ManifestError } from '../contracts/manifest';
 import { Engine, GenerateRequestError } from '../engine/engine';
 import { LoadError } from '../engine/loader';
-import { ModelLoadError, defaultThreadCount, maxThreadCount } from '../engine/session';
+import { ModelLoadError, maxThreadCount } from '../engine/session';
 import { TextInputError } from '../engine/text';
 import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
@@ -30,7 +30,8 @@ function kindOf(err: unknown): ErrorKind {
 async function handle(msg: WorkerRequest): Promise<void> {
   const progress = throttleProgress((p) => post({ type: 'progress', id: msg.id, progress: p }), PROGRESS_INTERVAL_MS);
   if (msg.type === 'load') {
-    const threads = Math.min(msg.threads ?? defaultThreadCount(), maxThreadCount());
+    const most = maxThreadCount();
+    const threads = Math.min(msg.threads ?? most, most);
     const loaded = await Engine.load(msg.manifestUrl, { runtime: { wasmPaths, numThreads: threads }, onProgress: progress });
     engine = loaded;
     post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
