@@ -320,3 +320,28 @@ def test_real_configs_ignore_their_train_block_and_match_the_tokenizers():
             assert cfg.columns == len(tok["joint_groups"])
     raw = json.loads(config_path("length_estimator").read_text())
     assert LengthConfig.from_dict(raw).max_tokens == 49
+
+
+def test_fit_report_scores_training_pieces_against_val(ws):
+    from motionscribe.eval import fit
+
+    _, sets, _ = _inputs(ws, "vq_joint2d_c6_tiny")
+    subset = fit.evenly_spaced(sets["train"], 3)
+    assert len(subset) == 3 and subset.codes[0] is sets["train"].codes[0]
+    assert [subset.piece_captions(i) for i in range(3)] == \
+        [sets["train"].piece_captions(i * len(sets["train"]) // 3) for i in range(3)]
+
+    _main(train_masked, ws, "masked_tiny", "vq_joint2d_c6_tiny", 2, ["--name", "masked_fit_tiny"])
+    key, entry = fit.fit_report(ws["ckpt"] / "masked_fit_tiny" / "final.pt", ws["data"], ws["ckpt"])
+    assert key == "masked_tiny@2" and entry["pieces"] == len(sets["val"]) and entry["kind"] == "masked"
+    assert entry["train"]["val_loss"] != entry["val"]["val_loss"]      # different pieces, different loss
+    assert all(math.isfinite(entry[s]["val_loss"]) for s in ("train", "val"))
+
+    vq_path = ws["ckpt"] / "vq_joint2d_c6_tiny" / "final.pt"
+    saved = vq_path.read_bytes()
+    try:
+        _save_tokenizer(ws["ckpt"], "vq_joint2d_c6_tiny", 99)            # other weights under the same name
+        with pytest.raises(SystemExit, match="trained on vq_joint2d_c6_tiny"):
+            fit.fit_report(ws["ckpt"] / "masked_fit_tiny" / "final.pt", ws["data"], ws["ckpt"])
+    finally:
+        vq_path.write_bytes(saved)
