@@ -16,16 +16,15 @@ from pathlib import Path
 
 import torch
 
-from ..models.ar.transformer import ARConfig, ARTransformer
-from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
 from ..train.vq import EXPORT_DIR, REPO_DIR
+from .generators import load_ar, load_masked
 
 KINDS = {
-    "masked": (MaskedConfig, MaskedTransformer, train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),
-    "autoregressive": (ARConfig, ARTransformer, train_ar.ARTask, train_ar.TRAIN_DEFAULTS),
+    "masked": (load_masked, train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),
+    "autoregressive": (load_ar, train_ar.ARTask, train_ar.TRAIN_DEFAULTS),
 }
 
 
@@ -37,13 +36,11 @@ def evenly_spaced(ts: tokens.TokenSet, count: int) -> tokens.TokenSet:
 
 
 def fit_report(path: str | Path, data: str | Path, checkpoints: str | Path) -> tuple[str, dict]:
-    ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    if ckpt.get("kind") not in KINDS:
-        raise SystemExit(f"{path}: kind {ckpt.get('kind')!r} is not a generator ({', '.join(KINDS)})")
-    config_cls, model_cls, task_cls, defaults = KINDS[ckpt["kind"]]
-    model = model_cls(config_cls.from_dict(ckpt["config"]))
-    model.load_state_dict(ckpt["model"])
-    model.eval()
+    kind = torch.load(path, map_location="cpu", weights_only=False).get("kind")
+    if kind not in KINDS:
+        raise SystemExit(f"{path}: kind {kind!r} is not a generator ({', '.join(KINDS)})")
+    load, task_cls, defaults = KINDS[kind]
+    model, ckpt = load(path)
     meta, sets = tokens.load(data, ckpt["tokenizer"], checkpoints, ("train", "val"))
     if meta["sha256"] != ckpt["tokenizer_sha256"]:
         raise SystemExit(f"{path}: trained on {ckpt['tokenizer']} {ckpt['tokenizer_sha256'][:12]}, but "
