@@ -54,9 +54,12 @@ test('a prompt becomes a moving OpenPose skeleton, with no request leaving our o
     expect(s.lit).toBeGreaterThan(300);
     expect(s.colours).toBeGreaterThanOrEqual(6);
   }
-  // Moving: the clock advanced and the picture changed (a constant or collapsed decoder output would not).
+  // Moving: the clock advanced and the picture changes while it plays (a constant or collapsed decoder
+  // output would not). Polled rather than one fixed instant: once in CI the frame index had advanced after
+  // 600 ms yet not one pixel differed, a stretch where the random-weight fixture draws the same picture.
   expect(frames[1]).not.toBe(frames[0]);
-  expect(differingPixels(first, second)).toBeGreaterThan(100);
+  await expect.poll(async () => differingPixels(first, await snapshotCanvas(canvas)), { timeout: 5_000 })
+    .toBeGreaterThan(100);
   // Seeking to two distant frames shows two different poses.
   await player.getByRole('button', { name: 'Pause' }).click();
   const scrubber = player.getByLabel('Frame');
