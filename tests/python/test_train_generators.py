@@ -22,7 +22,7 @@ from motionscribe.train import ar as train_ar
 from motionscribe.train import length as train_length
 from motionscribe.train import loop, textcache, tokens
 from motionscribe.train import masked as train_masked
-from motionscribe.train.runtime import Checkpointer, seed_everything
+from motionscribe.train.runtime import Checkpointer, Runtime, seed_everything
 
 from hashed_text import hashed_encoder
 
@@ -214,6 +214,27 @@ def test_each_task_overfits_a_fixed_batch(ws):
     (batch,) = task.sample(random.Random(0))
     losses = _overfit(model, lambda m: task.loss(m, batch)["loss"] / batch["count"], steps=60)
     assert losses[-1] < 0.3 * losses[0]
+
+
+def test_bf16_step_follows_the_fp32_step_and_keeps_fp32_weights(ws):
+    seed_everything(0)
+    _, sets, texts = _inputs(ws, "vq_joint2d_c6_tiny")
+    model = MaskedTransformer(MaskedConfig.load(config_path("masked_tiny"))).eval()   # eval: no dropout
+    task = train_masked.MaskedTask(model, _task_train(train_masked.TRAIN_DEFAULTS), sets, texts, "cpu")
+    micro = task.sample(random.Random(0))
+    rt = Runtime(torch.device("cpu"))
+    losses, grads = {}, {}
+    for precision in ("fp32", "bf16"):
+        model.zero_grad()
+        losses[precision] = loop._step(model, task, micro, rt, precision)["loss"]
+        grads[precision] = torch.cat([p.grad.flatten() for p in model.parameters() if p.grad is not None])
+    assert all(p.dtype == torch.float32 and p.grad.dtype == torch.float32 for p in model.parameters()
+               if p.grad is not None)
+    assert losses["bf16"] != losses["fp32"]                     # autocast did run the matmuls in bf16
+    assert abs(losses["bf16"] - losses["fp32"]) < 0.02 * losses["fp32"]
+    assert torch.nn.functional.cosine_similarity(grads["fp32"], grads["bf16"], dim=0) > 0.99
+    with pytest.raises(SystemExit, match="precision"):
+        loop.autocast("fp16", "cpu")
 
 
 # --- the command-line trainings ---

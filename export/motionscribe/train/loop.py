@@ -31,7 +31,7 @@ from .vq import EXPORT_DIR, REPO_DIR, learning_rate
 DEFAULTS = {
     "steps": 3000, "batch": 64, "lr": 3e-4, "weight_decay": 0.01, "warmup": 200, "rewarm": 100,
     "final_lr_fraction": 0.1, "grad_clip": 1.0, "seed": 0, "val_every": 250, "checkpoint_every_s": 300,
-    "length_buckets": 1,
+    "length_buckets": 1, "precision": "fp32",
 }
 
 
@@ -115,15 +115,26 @@ def check_same_data(ckpt: Checkpointer, config: dict) -> None:
                              f"{stored[key][:12]} != {now[key][:12]}); use another --name or remove that run")
 
 
-def _step(model, task, micro: list[dict], rt: Runtime) -> dict:
+def autocast(precision: str, device) -> "torch.autocast | nullcontext":
+    """The forward pass's precision: "fp32", or "bf16" autocast (weights, optimizer and backward stay fp32;
+    matmuls run in bfloat16, which CPUs with AMX / AVX512-BF16 and recent GPUs do about 1.5-2x faster)."""
+    if precision == "fp32":
+        return nullcontext()
+    if precision != "bf16":
+        raise SystemExit(f"train.precision is 'fp32' or 'bf16', not {precision!r}")
+    return torch.autocast(device_type=torch.device(device).type, dtype=torch.bfloat16)
+
+
+def _step(model, task, micro: list[dict], rt: Runtime, precision: str = "fp32") -> dict:
     total = sum(int(b["count"]) for b in micro)
     loss_sum, correct = 0.0, 0
     for i, batch in enumerate(micro):
         last = i == len(micro) - 1
         sync = nullcontext() if (last or not rt.distributed) else model.no_sync()
         with sync:
-            out = task.loss(model, batch)
-            (out["loss"] / max(1, total)).backward()
+            with autocast(precision, rt.device):
+                out = task.loss(model, batch)
+            (out["loss"].float() / max(1, total)).backward()
         loss_sum += out["loss"].item()
         correct += int(out["correct"])
     return {"loss": loss_sum / max(1, total), "accuracy": correct / max(1, total)}
@@ -164,7 +175,7 @@ def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | No
         for group in optimizer.param_groups:
             group["lr"] = learning_rate(step, train, warm_from)
         optimizer.zero_grad(set_to_none=True)
-        stats = _step(model, task, task.sample(rng), rt)
+        stats = _step(model, task, task.sample(rng), rt, train["precision"])
         torch.nn.utils.clip_grad_norm_(model.parameters(), train["grad_clip"])
         optimizer.step()
         if step % 10 == 0 and rt.is_main:
