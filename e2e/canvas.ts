@@ -33,3 +33,30 @@ export function differingPixels(a: CanvasSnapshot, b: CanvasSnapshot): number {
   }
   return n;
 }
+
+/**
+ * Inside the page: the canvas's pixels now, then again once its `data-frame` has moved at least `frames` on
+ * (or after `timeoutMs`), and how many pixels differ. One evaluate, so no snapshot transfer time (seconds for
+ * a large canvas under load) falls between the two readings and lines them up on the same frame of the loop.
+ */
+export async function pixelsChangedWhilePlaying(canvas: Locator, frames = 5, timeoutMs = 5_000) {
+  return canvas.evaluate(async (el, { frames, timeoutMs }) => {
+    const c = el as HTMLCanvasElement;
+    const read = () => c.getContext('2d')!.getImageData(0, 0, c.width, c.height).data;
+    const at = () => Number(c.getAttribute('data-frame'));
+    const from = at();
+    const before = read();
+    const started = performance.now();
+    while (Math.abs(at() - from) < frames && performance.now() - started < timeoutMs) {
+      await new Promise((resolve) => requestAnimationFrame(resolve));
+    }
+    await new Promise((resolve) => setTimeout(resolve, 50));   // React draws in an effect after the commit
+    const to = at();
+    const after = read();
+    let differing = 0;
+    for (let i = 0; i < before.length; i += 4) {
+      if (before[i] !== after[i] || before[i + 1] !== after[i + 1] || before[i + 2] !== after[i + 2]) differing += 1;
+    }
+    return { from, to, differing };
+  }, { frames, timeoutMs });
+}

@@ -1,6 +1,6 @@
 // The app end to end on the fixture bundle: prompt -> Generate -> a moving, drawn skeleton, offline.
 import { expect, test, type Page } from '@playwright/test';
-import { differingPixels, snapshotCanvas } from './canvas';
+import { differingPixels, pixelsChangedWhilePlaying, snapshotCanvas } from './canvas';
 
 /** Records every request the page (and its workers) makes. */
 function recordRequests(page: Page): string[] {
@@ -54,12 +54,13 @@ test('a prompt becomes a moving OpenPose skeleton, with no request leaving our o
     expect(s.lit).toBeGreaterThan(300);
     expect(s.colours).toBeGreaterThanOrEqual(6);
   }
-  // Moving: the clock advanced and the picture changes while it plays (a constant or collapsed decoder
-  // output would not). Polled rather than one fixed instant: once in CI the frame index had advanced after
-  // 600 ms yet not one pixel differed, a stretch where the random-weight fixture draws the same picture.
+  // Moving: the clock advanced, and the picture follows it while it plays (a constant or collapsed decoder
+  // output, or a canvas that stopped redrawing, would not). Both readings in one page evaluate: comparing
+  // snapshots taken seconds apart by the test once landed on the same frame of the 5.4 s loop.
   expect(frames[1]).not.toBe(frames[0]);
-  await expect.poll(async () => differingPixels(first, await snapshotCanvas(canvas)), { timeout: 5_000 })
-    .toBeGreaterThan(100);
+  const moved = await pixelsChangedWhilePlaying(canvas);
+  expect(moved.to, `frame ${moved.from} -> ${moved.to}`).not.toBe(moved.from);
+  expect(moved.differing, `frame ${moved.from} -> ${moved.to}`).toBeGreaterThan(100);
   // Seeking to two distant frames shows two different poses.
   await player.getByRole('button', { name: 'Pause' }).click();
   const scrubber = player.getByLabel('Frame');
