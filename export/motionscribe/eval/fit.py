@@ -20,11 +20,11 @@ from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
 from ..train.vq import EXPORT_DIR, REPO_DIR
-from .generators import load_ar, load_masked
+from .generators import load_generator
 
-KINDS = {
-    "masked": (load_masked, train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),
-    "autoregressive": (load_ar, train_ar.ARTask, train_ar.TRAIN_DEFAULTS),
+TASKS = {
+    "masked": (train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),
+    "autoregressive": (train_ar.ARTask, train_ar.TRAIN_DEFAULTS),
 }
 
 
@@ -36,11 +36,8 @@ def evenly_spaced(ts: tokens.TokenSet, count: int) -> tokens.TokenSet:
 
 
 def fit_report(path: str | Path, data: str | Path, checkpoints: str | Path) -> tuple[str, dict]:
-    kind = torch.load(path, map_location="cpu", weights_only=False).get("kind")
-    if kind not in KINDS:
-        raise SystemExit(f"{path}: kind {kind!r} is not a generator ({', '.join(KINDS)})")
-    load, task_cls, defaults = KINDS[kind]
-    model, ckpt = load(path)
+    model, ckpt = load_generator(path)
+    task_cls, defaults = TASKS[ckpt["kind"]]
     meta, sets = tokens.load(data, ckpt["tokenizer"], checkpoints, ("train", "val"))
     if meta["sha256"] != ckpt["tokenizer_sha256"]:
         raise SystemExit(f"{path}: trained on {ckpt['tokenizer']} {ckpt['tokenizer_sha256'][:12]}, but "
