@@ -26,7 +26,7 @@ export async function snapshotCanvas(canvas: Locator): Promise<CanvasSnapshot> {
   });
 }
 
-export function differingPixels(a: CanvasSnapshot, b: CanvasSnapshot): number {
+export function differingPixels(a: Pick<CanvasSnapshot, 'data'>, b: Pick<CanvasSnapshot, 'data'>): number {
   let n = 0;
   for (let i = 0; i < a.data.length; i += 4) {
     if (a.data[i] !== b.data[i] || a.data[i + 1] !== b.data[i + 1] || a.data[i + 2] !== b.data[i + 2]) n += 1;
@@ -35,14 +35,14 @@ export function differingPixels(a: CanvasSnapshot, b: CanvasSnapshot): number {
 }
 
 /**
- * Inside the page: the canvas's pixels now, then again once its `data-frame` has moved at least `frames` on
- * (or after `timeoutMs`), and how many pixels differ. One evaluate, so no snapshot transfer time (seconds for
- * a large canvas under load) falls between the two readings and lines them up on the same frame of the loop.
+ * The canvas's pixels now and again once its `data-frame` has moved at least `frames` on (or after
+ * `timeoutMs`), and how many differ. Both readings are taken inside one page evaluate, so the seconds a
+ * snapshot takes to reach the test under load cannot line them up on the same frame of the loop.
  */
 export async function pixelsChangedWhilePlaying(canvas: Locator, frames = 5, timeoutMs = 5_000) {
-  return canvas.evaluate(async (el, { frames, timeoutMs }) => {
+  const { from, to, before, after } = await canvas.evaluate(async (el, { frames, timeoutMs }) => {
     const c = el as HTMLCanvasElement;
-    const read = () => c.getContext('2d')!.getImageData(0, 0, c.width, c.height).data;
+    const read = () => Array.from(c.getContext('2d')!.getImageData(0, 0, c.width, c.height).data);
     const at = () => Number(c.getAttribute('data-frame'));
     const from = at();
     const before = read();
@@ -51,12 +51,7 @@ export async function pixelsChangedWhilePlaying(canvas: Locator, frames = 5, tim
       await new Promise((resolve) => requestAnimationFrame(resolve));
     }
     await new Promise((resolve) => setTimeout(resolve, 50));   // React draws in an effect after the commit
-    const to = at();
-    const after = read();
-    let differing = 0;
-    for (let i = 0; i < before.length; i += 4) {
-      if (before[i] !== after[i] || before[i + 1] !== after[i + 1] || before[i + 2] !== after[i + 2]) differing += 1;
-    }
-    return { from, to, differing };
+    return { from, to: at(), before, after: read() };
   }, { frames, timeoutMs });
+  return { from, to, differing: differingPixels({ data: before }, { data: after }) };
 }
