@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import sampling
+from . import sampling, step_functions
 from .sampling import Mulberry32, SamplerSettings
 from .skeleton import REPO_ROOT
 
@@ -192,13 +192,13 @@ def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str,
     guided = settings.guidance_scale != 1
     states, mask = text
     if gen["kind"] == "autoregressive":
-        step_fn = sampling.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], sessions[gen["text_onnx"]["file"]],
+        step_fn = step_functions.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], sessions[gen["text_onnx"]["file"]],
                                                  states, mask, gen["cache"], guided)
         tokens = sampling.generate_autoregressive(step_fn, codebook_size=tok["codebook_size"],
                                                   max_tokens=gen["max_tokens"], seed=seed, settings=settings,
                                                   n_tokens=n_tokens)
     else:
-        model_fn = sampling.OrtMaskedModel(sessions[gen["onnx"]["file"]], states, mask, guided)
+        model_fn = step_functions.OrtMaskedModel(sessions[gen["onnx"]["file"]], states, mask, guided)
         tokens = sampling.generate_masked(model_fn, n_tokens=n_tokens, columns=tok["columns"],
                                           codebook_size=tok["codebook_size"], seed=seed, settings=settings,
                                           kept=kept, editable=editable).tolist()
@@ -214,9 +214,9 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
     """Python ORT outputs of the bundle's graphs for fixed inputs, plus full seeded generations."""
     from tokenizers import Tokenizer
 
-    from .fixtures import synthetic_motion
     from .manifest import onnx_roles, sha256_file, validate_bundle
     from .onnx_export import session
+    from .synthetic import synthetic_motion
 
     bundle = Path(bundle_dir)
     manifest = validate_bundle(bundle)
@@ -253,7 +253,7 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
         k = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])["codebook_size"]
         if gen["kind"] == "autoregressive":
             fed = [gen["special_tokens"]["begin"], 3, k - 1, 0]
-            step_fn = sampling.OrtAutoregressiveStep(sess, sessions[gen["text_onnx"]["file"]], token_states,
+            step_fn = step_functions.OrtAutoregressiveStep(sess, sessions[gen["text_onnx"]["file"]], token_states,
                                                      attention_mask, gen["cache"], guided=True)
             entry["ar_steps"] = {"batch_rows": ["cond", "uncond (all-zero text_mask)"], "tokens": fed,
                                  "logits": [tensor_json(step_fn(t, s)) for s, t in enumerate(fed)]}

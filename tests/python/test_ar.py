@@ -4,7 +4,7 @@ import torch
 from motionscribe.models import config_path
 from motionscribe.models.ar import ARConfig, ARStep, ARTransformer, make_ar_batch
 from motionscribe.models.ar.transformer import ARTextKV
-from motionscribe.sampling import write_slot
+from motionscribe.step_functions import write_slot
 
 
 @pytest.fixture

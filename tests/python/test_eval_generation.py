@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import torch
 
-from motionscribe import sampling
+from motionscribe import batched_sampling, checkpoints, sampling, step_functions
 from motionscribe.data.captions import article, load_bank
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.store import write_dataset
-from motionscribe.eval import generation, generation_tables, generators, paraphrase
+from motionscribe.eval import generation, generation_tables, generators, paraphrase, retrieval, text_features
 from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.models import config_path
 from motionscribe.models.ar.transformer import ARConfig, ARTransformer
@@ -94,17 +94,17 @@ def ws(tmp_path_factory):
     weights = root / "evaluator.safetensors"
     save_weights(EvaluatorModel(EvaluatorConfig(width=32, layers=1, heads=2, embed_dim=16, text_hidden=32)), weights)
     evaluator = Evaluator(weights, sentence_encoder=HashedSentences())
-    text = generators.TextFeatures([textcache.TextCache(textcache.cache_dir(data) / s) for s in ("train", "test")],
+    text = text_features.TextFeatures([textcache.TextCache(textcache.cache_dir(data) / s) for s in ("train", "test")],
                                    hashed_encoder)
     return {"root": root, "data": data, "paths": paths, "evaluator": evaluator, "text": text}
 
 
 def _ar(ws, name="ar_conv2d"):
-    return generators.load_ar(ws["paths"][name])[0]
+    return checkpoints.load_ar(ws["paths"][name])[0]
 
 
 def _masked(ws):
-    return generators.load_masked(ws["paths"]["masked"])[0]
+    return checkpoints.load_masked(ws["paths"]["masked"])[0]
 
 
 def _text(ws, captions):
@@ -142,8 +142,8 @@ def test_kv_cache_greedy_equals_the_full_prefix_forward(ws, guidance):
     n_tokens = [7, 3, 12, 5]
     settings = SamplerSettings(temperature=0, guidance_scale=guidance)
     g = torch.Generator().manual_seed(0)
-    cached = generators.ARSampler(model, settings, "text_cached")(states, mask, sentence, n_tokens, g)
-    export = generators.ARSampler(model, settings, "export")(states, mask, sentence, n_tokens, g)
+    cached = batched_sampling.ARSampler(model, settings, "text_cached")(states, mask, sentence, n_tokens, g)
+    export = batched_sampling.ARSampler(model, settings, "export")(states, mask, sentence, n_tokens, g)
     for i, n in enumerate(n_tokens):
         want = _full_prefix_greedy(model, states[i:i + 1, : int(mask[i].sum())], mask[i:i + 1, : int(mask[i].sum())],
                                    n, guidance)
@@ -155,8 +155,8 @@ def test_kv_cache_greedy_equals_the_full_prefix_forward(ws, guidance):
 def test_cached_step_logits_match_the_exported_step(ws):
     model = _ar(ws)
     states, mask, _ = _text(ws, CAPTIONS)
-    step = generators.ARStep(model)
-    fast, slow = generators.TextCachedStep(step, states, mask), generators.ExportStep(step, states, mask)
+    step = batched_sampling.ARStep(model)
+    fast, slow = batched_sampling.TextCachedStep(step, states, mask), batched_sampling.ExportStep(step, states, mask)
     token = torch.full((4, 1), model.config.special_tokens["begin"])
     with torch.no_grad():
         for s in range(4):
@@ -171,12 +171,12 @@ def test_auto_duration_stops_at_end_and_never_gives_an_empty_motion(ws):
     with torch.no_grad():                       # make `end` the most likely token everywhere
         model.head.bias[end] = 50.0
     states, mask, sentence = _text(ws, CAPTIONS)
-    codes = generators.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
+    codes = batched_sampling.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
                                                                         torch.Generator().manual_seed(0))
     assert [len(c) for c in codes] == [1, 1, 1, 1]
     with torch.no_grad():
         model.head.bias[end] = -50.0
-    codes = generators.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
+    codes = batched_sampling.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
                                                                         torch.Generator().manual_seed(0))
     assert [len(c) for c in codes] == [model.config.max_tokens] * 4
     assert all((c < model.config.codebook_size).all() for c in codes)
@@ -190,10 +190,10 @@ def test_batched_masked_greedy_equals_the_contract_decoder(ws, guidance):
     states, mask, sentence = _text(ws, CAPTIONS)
     n_tokens = [4, 9, 2, 6]
     settings = SamplerSettings(temperature=0, guidance_scale=guidance, steps=5)
-    maps = generators.MaskedSampler(model, settings)(states, mask, sentence, n_tokens, torch.Generator())
+    maps = batched_sampling.MaskedSampler(model, settings)(states, mask, sentence, n_tokens, torch.Generator())
     for i, n in enumerate(n_tokens):
         real = int(mask[i].sum())
-        fn = sampling.TorchMaskedModel(model, states[i:i + 1, :real].numpy(), mask[i:i + 1, :real].numpy(),
+        fn = step_functions.TorchMaskedModel(model, states[i:i + 1, :real].numpy(), mask[i:i + 1, :real].numpy(),
                                        guided=guidance != 1)
         want = sampling.generate_masked(fn, n_tokens=n, columns=model.config.columns,
                                         codebook_size=model.config.codebook_size, seed=0, settings=settings)
@@ -203,9 +203,9 @@ def test_batched_masked_greedy_equals_the_contract_decoder(ws, guidance):
 
 def test_masked_length_estimator_picks_lengths_in_range(ws):
     model = _masked(ws)
-    estimator = generators.load_length_estimator(ws["paths"]["length"])[0]
+    estimator = checkpoints.load_length_estimator(ws["paths"]["length"])[0]
     states, mask, sentence = _text(ws, CAPTIONS)
-    sampler = generators.MaskedSampler(model, SamplerSettings(steps=3), estimator, "argmax")
+    sampler = batched_sampling.MaskedSampler(model, SamplerSettings(steps=3), estimator, "argmax")
     maps = sampler(states, mask, sentence, None, torch.Generator().manual_seed(0))
     with torch.no_grad():
         want = estimator(torch.from_numpy(sentence))["length_logits"].argmax(-1) + 1
@@ -217,18 +217,18 @@ def test_masked_length_estimator_picks_lengths_in_range(ws):
 def test_guidance_one_equals_unguided_even_with_the_uncond_rows_computed(ws, monkeypatch):
     states, mask, sentence = _text(ws, CAPTIONS)
     settings = SamplerSettings(temperature=1.0, top_p=0.9, guidance_scale=1.0, steps=4)
-    samplers = [generators.ARSampler(_ar(ws), settings), generators.MaskedSampler(_masked(ws), settings)]
+    samplers = [batched_sampling.ARSampler(_ar(ws), settings), batched_sampling.MaskedSampler(_masked(ws), settings)]
     plain = [s(states, mask, sentence, [5, 3, 6, 2], torch.Generator().manual_seed(3)) for s in samplers]
-    original = generators.with_uncond
-    monkeypatch.setattr(generators, "with_uncond", lambda s, m, guided: original(s, m, True))
+    original = batched_sampling.with_uncond
+    monkeypatch.setattr(batched_sampling, "with_uncond", lambda s, m, guided: original(s, m, True))
     doubled = [s(states, mask, sentence, [5, 3, 6, 2], torch.Generator().manual_seed(3)) for s in samplers]
     for a, b in zip(plain, doubled):
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
     cond, uncond = torch.tensor([[1.0, 0.0]]), torch.tensor([[2.0, 0.5]])
     rows = torch.cat([cond, uncond])
-    assert generators.guide(rows, 1, 1.0).tolist() == [[1.0, 0.0]]
-    assert generators.guide(rows, 1, 3.0).tolist() == [[-1.0, -1.0]]
+    assert batched_sampling.guide(rows, 1, 1.0).tolist() == [[1.0, 0.0]]
+    assert batched_sampling.guide(rows, 1, 3.0).tolist() == [[-1.0, -1.0]]
 
 
 def test_top_k_and_top_p_keep_what_the_reference_sampler_keeps():
@@ -237,17 +237,17 @@ def test_top_k_and_top_p_keep_what_the_reference_sampler_keeps():
         logits = rng.normal(0, 2, 12)
         for top_k, top_p in [(3, 1.0), (0, 0.7), (5, 0.5), (0, 1.0)]:
             want = sampling._top_p(sampling._top_k(logits.tolist(), top_k), top_p)
-            got = generators.restrict(torch.tensor(logits)[None], top_k, top_p)[0]
+            got = batched_sampling.restrict(torch.tensor(logits)[None], top_k, top_p)[0]
             assert (got.isinf().numpy() == np.isinf(want)).all()
 
 
 def _token_generator(ws, kind, duration="fixed"):
     if kind == "ar":
-        sampler = generators.ARSampler(_ar(ws), SamplerSettings(top_p=0.95, guidance_scale=2.0))
+        sampler = batched_sampling.ARSampler(_ar(ws), SamplerSettings(top_p=0.95, guidance_scale=2.0))
         tokenizer = generation._load_tokenizer(ws["paths"]["vq_conv2d_tiny"])[0]
     else:
-        estimator = generators.load_length_estimator(ws["paths"]["length"])[0]
-        sampler = generators.MaskedSampler(_masked(ws), SamplerSettings(guidance_scale=2.0, steps=4), estimator)
+        estimator = checkpoints.load_length_estimator(ws["paths"]["length"])[0]
+        sampler = batched_sampling.MaskedSampler(_masked(ws), SamplerSettings(guidance_scale=2.0, steps=4), estimator)
         tokenizer = generation._load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
     return generators.TokenGenerator(sampler, tokenizer, ws["text"], 49, batch_size=3, duration=duration)
 
@@ -288,9 +288,9 @@ def test_reconstruction_rows_score_the_real_motions_through_the_tokens(ws):
 
 def test_retrieval_returns_a_motion_of_the_nearest_train_caption(ws):
     train = MotionDataset(ws["data"], "train")
-    retrieval = generators.NearestCaptionRetrieval(generators.retrieval_index(train, ws["text"]), ws["text"])
+    baseline = retrieval.NearestCaptionRetrieval(retrieval.retrieval_index(train, ws["text"]), ws["text"])
     prompts = ["a person bows politely now", "someone walks forward slowly", "quickly, someone runs"]
-    out = retrieval(prompts, [30, 500, 12], np.random.default_rng(0))
+    out = baseline(prompts, [30, 500, 12], np.random.default_rng(0))
     captions = sorted({c for i in range(len(train)) for c in train.captions(i)})
     similarity = hashed_text(prompts)[2] @ hashed_text(captions)[2].T
     for prompt, motion, length, best in zip(prompts, out, [30, 500, 12], similarity.argmax(1)):

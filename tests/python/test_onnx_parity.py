@@ -11,7 +11,7 @@ from motionscribe.models.fixture_text import HashedTextEncoder
 from motionscribe.models.length_estimator import LengthConfig, LengthEstimator
 from motionscribe.models.mask_transformer import MaskedConfig, MaskedTransformer
 from motionscribe.models.vq import VQConfig, build_tokenizer
-from motionscribe.sampling import write_slot
+from motionscribe.step_functions import write_slot
 
 
 def _names(entry):
@@ -81,7 +81,7 @@ def test_ar_step_export_chains_like_the_full_forward(tmp_path):
 
 
 def test_torch_and_ort_step_adapters_agree_through_a_guided_generation_start(tmp_path):
-    from motionscribe import sampling
+    from motionscribe import sampling, step_functions
     from motionscribe.models.ar.transformer import ARTextKV
 
     torch.manual_seed(1)
@@ -91,9 +91,9 @@ def test_torch_and_ort_step_adapters_agree_through_a_guided_generation_start(tmp
     cache = step.cache_info
     states = np.random.default_rng(2).normal(size=(1, 5, 384)).astype(np.float32)
     mask = np.array([[1, 1, 1, 1, 0]], np.int64)
-    ort_fn = sampling.OrtAutoregressiveStep(onnx_export.session(tmp_path / "ar.onnx"),
+    ort_fn = step_functions.OrtAutoregressiveStep(onnx_export.session(tmp_path / "ar.onnx"),
                                             onnx_export.session(tmp_path / "ar_text.onnx"), states, mask, cache, True)
-    torch_fn = sampling.TorchAutoregressiveStep(step, ARTextKV(model), states, mask, True)
+    torch_fn = step_functions.TorchAutoregressiveStep(step, ARTextKV(model), states, mask, True)
     for s, token in enumerate([model.config.special_tokens["begin"], 3, 7]):
         a, b = ort_fn(token, s), torch_fn(token, s)
         assert a.shape == (2, model.config.vocab_size) and np.abs(a - b).max() <= 1e-4

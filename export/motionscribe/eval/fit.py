@@ -20,7 +20,7 @@ from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
 from ..train.vq import EXPORT_DIR, REPO_DIR
-from .generators import load_generator
+from ..checkpoints import load_generator
 
 TASKS = {
     "masked": (train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),

@@ -33,8 +33,11 @@ from ..train.textcache import TextCache, cache_dir
 from ..checksum import sha256_file
 from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
-from .generators import (ARSampler, MaskedSampler, NearestCaptionRetrieval, TextFeatures, Timer, TokenGenerator,
-                         frames_to_tokens, load_ar, load_length_estimator, load_masked, retrieval_index)
+from ..batched_sampling import ARSampler, MaskedSampler
+from ..checkpoints import load_ar, load_length_estimator, load_masked
+from .generators import Timer, TokenGenerator, frames_to_tokens
+from .retrieval import NearestCaptionRetrieval, retrieval_index
+from .text_features import TextFeatures
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
 from .reconstruction import round_trip
 from .protocol import (REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, ProtocolConfig, evaluate_row,
