@@ -8,7 +8,6 @@ import torch
 from motionscribe import onnx_export
 from motionscribe.bundle import EXPORT_DIR, BundleError, build_bundle, collect_metrics, update_index
 from motionscribe.eval.reconstruction import load_tokenizer
-from motionscribe.fixtures import pose_std, standing_pose, synthetic_motion
 from motionscribe.manifest import validate_bundle
 from motionscribe.models import config_path
 from motionscribe.models.ar.transformer import ARConfig, ARTransformer
@@ -16,6 +15,7 @@ from motionscribe.models.length_estimator import LengthConfig, LengthEstimator
 from motionscribe.models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 from motionscribe.models.vq import VQConfig, build_tokenizer
 from motionscribe.skeleton import REPO_ROOT
+from motionscribe.synthetic import pose_std, standing_pose, synthetic_motion
 
 MINILM = REPO_ROOT / "public" / "models" / "minilm"
 

@@ -5,7 +5,7 @@ import pytest
 import torch
 import torch.multiprocessing as mp
 
-from motionscribe.fixtures import synthetic_motion
+from motionscribe.synthetic import synthetic_motion
 from motionscribe.models import config_path
 from motionscribe.models.vq import EMAQuantizer, VQConfig, build_tokenizer
 from motionscribe.models.vq.joint2d import check_groups

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import goldens
-from ..fixtures import synthetic_motion
 from ..models.vq import DOWNSAMPLE
+from ..synthetic import synthetic_motion
 from .reconstruction import PIXELS_PER_UNIT, joint_errors, trim_to_downsample
 
 GOLDEN_NAME = "mpjpe.json"
