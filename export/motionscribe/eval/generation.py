@@ -40,10 +40,9 @@ from .retrieval import NearestCaptionRetrieval, retrieval_index
 from .text_features import TextFeatures
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
 from .reconstruction import round_trip
-from .protocol import (REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, ProtocolConfig, evaluate_row,
-                       results_document, write_results)
+from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
+from ..paths import EXPORT_DIR, REPO_ROOT, RESULTS_DIR
 
-EXPORT_DIR = REPO_ROOT / "export"
 DEFAULT_CONFIG = EXPORT_DIR / "configs" / "generation_eval.json"
 DEFAULT_PROTOCOL = EXPORT_DIR / "configs" / "eval_protocol.json"
 DEFAULT_OUT = RESULTS_DIR / "generation.json"
