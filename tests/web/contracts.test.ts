@@ -3,8 +3,9 @@ import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { describe, expect, it } from 'vitest';
 import coco18 from '../../contracts/coco18.json';
-import { checkBundleFiles, ManifestError, validateManifest, type Manifest } from '../../web/contracts/manifest';
-import { JOINT_COLORS, JOINT_COUNT, JOINT_NAMES, LIMB_COLORS, LIMBS, MIRROR, jointIndex } from '../../web/contracts/skeleton';
+import { ManifestError, validateManifest, type Manifest } from '../../web/contracts/manifest';
+import { JOINT_COLORS, JOINT_COUNT, JOINT_NAMES, LIMB_COLORS, LIMBS, MIRROR, VALUES_PER_FRAME, jointIndex } from '../../web/contracts/skeleton';
+import { checkBundleFiles } from '../../web/engine/manifestLoader';
 import { fileLoader } from './fileLoader';
 
 const FIXTURE_MANIFEST = path.resolve(__dirname, '../../public/models/fixtures/manifest.json');
@@ -12,6 +13,7 @@ const FIXTURE_MANIFEST = path.resolve(__dirname, '../../public/models/fixtures/m
 describe('COCO-18 skeleton', () => {
   it('has 18 joints, 17 limbs and a colour for each joint', () => {
     expect(JOINT_COUNT).toBe(18);
+    expect(VALUES_PER_FRAME).toBe(36);
     expect(JOINT_NAMES).toEqual(coco18.joints);
     expect(new Set(JOINT_NAMES).size).toBe(18);
     expect(LIMBS).toHaveLength(17);

@@ -4,7 +4,8 @@ import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { ManifestError } from '../../web/contracts/manifest';
-import { Engine, GenerateRequestError, TextInputError } from '../../web/engine/engine';
+import { GenerateRequestError, TextInputError } from '../../web/engine/api';
+import { Engine } from '../../web/engine/engine';
 import { ModelLoadError } from '../../web/engine/session';
 import { fileLoader } from './fileLoader';
 

@@ -4,7 +4,8 @@
 import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
-import { Engine, type GenerateRequest } from '../../web/engine/engine';
+import type { GenerateRequest } from '../../web/engine/api';
+import { Engine } from '../../web/engine/engine';
 import type { AutoregressiveGenerator, MaskedGenerator } from '../../web/engine/generators';
 import { padTokens } from '../../web/engine/text';
 import { fileLoader } from './fileLoader';
@@ -131,7 +132,7 @@ describe.each(BUNDLES)('bundle $id', (bundle) => {
           text: golden.text.caption,
           generator: g.generator,
           seconds: 'auto',
-          tokens: g.n_tokens ?? undefined,
+          tokenCount: g.n_tokens ?? undefined,
           seed: g.seed,
           temperature: g.settings.temperature,
           topK: g.settings.top_k,

@@ -1,5 +1,6 @@
 // MotionScribe: text in, an animated COCO-18 skeleton out, all in the browser.
 import { useEffect, useState } from 'react';
+import { secondsForTokenCount, tokenTiming } from '../engine/duration';
 import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
@@ -9,14 +10,11 @@ import { makeMotion, type Motion } from './motion';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
 import { ReconstructPanel } from './ReconstructPanel';
-import { defaultsFor, toRequest, type FormValues } from './settings';
+import { samplingFields, toRequest, type FormValues } from './settings';
 import { StatusLine, type Status } from './StatusLine';
 import { useEngine } from './useEngine';
 
-const INITIAL: FormValues = {
-  text: '', generator: '', duration: 'auto', seconds: 4, seed: 42,
-  temperature: 1, topK: 0, topP: 1, guidance: 1, steps: 10,
-};
+const INITIAL: FormValues = { text: '', generator: '', duration: 'auto', seconds: 4, seed: 42, ...samplingFields() };
 
 interface Generated { motion: Motion; summary: string }
 
@@ -35,7 +33,7 @@ export function App() {
     else {
       const first = bundle.manifest.generators.at(0);
       if (first) {
-        setValues((v) => (v.generator ? v : { ...v, generator: first.id, ...defaultsFor(first) }));
+        setValues((v) => (v.generator ? v : { ...v, generator: first.id, ...samplingFields(first.defaults) }));
         setStatus({ kind: 'idle', message: 'Ready. Describe a motion and press Generate.' });
       } else {
         setStatus({ kind: 'idle', message: 'Ready. This bundle has tokenizers only: reconstruct a motion below.' });
@@ -49,8 +47,7 @@ export function App() {
 
   const manifest = bundle.state === 'ready' ? bundle.manifest : null;
   const spec = manifest?.generators.find((g) => g.id === values.generator);
-  const tokenizer = manifest?.tokenizers.find((t) => t.id === spec?.tokenizer);
-  const maxSeconds = manifest && spec && tokenizer ? (spec.max_tokens * tokenizer.downsample) / manifest.motion.fps : 10;
+  const maxSeconds = manifest && spec ? secondsForTokenCount(spec.max_tokens, tokenTiming(manifest, spec)) : 10;
   const noGenerator = manifest !== null && manifest.generators.length === 0;
 
   async function generate() {

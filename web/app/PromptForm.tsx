@@ -1,7 +1,7 @@
 // The prompt, generator, duration, seed and sampling settings, and the Generate button.
 import type { FormEvent } from 'react';
 import type { GeneratorSpec } from '../contracts/manifest';
-import { defaultsFor, randomSeed, supportsAuto, type FormValues } from './settings';
+import { randomSeed, samplingFields, supportsAuto, type FormValues } from './settings';
 
 export interface PromptFormProps {
   values: FormValues;
@@ -57,7 +57,7 @@ export function PromptForm({ values, onChange, generators, maxSeconds, canGenera
           <select value={values.generator} disabled={generators.length === 0}
             onChange={(e) => {
               const next = generators.find((g) => g.id === e.target.value);
-              onChange({ ...values, generator: e.target.value, ...(next ? defaultsFor(next) : {}) });
+              onChange({ ...values, generator: e.target.value, ...(next ? samplingFields(next.defaults) : {}) });
             }}>
             {generators.map((g) => (
               <option key={g.id} value={g.id}>{g.title} ({g.kind})</option>

@@ -19,7 +19,7 @@ interface Reconstruction {
   tokenizer: string;
   mpjpe: number;
   mpjpePx: number;
-  tokens: number;
+  tokenCount: number;
   columns: number;
   droppedFrames: number;
   downsample: number;
@@ -82,7 +82,7 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
       setResult({
         original: makeMotion(r.original, r.fps, yAxis), reconstruction: makeMotion(r.motion, r.fps, yAxis),
         source: source.label, tokenizer: r.tokenizer, mpjpe: r.mpjpe, mpjpePx: r.mpjpePx,
-        tokens: r.tokens.length, columns: r.columns, droppedFrames: r.droppedFrames,
+        tokenCount: r.tokens.length, columns: r.columns, droppedFrames: r.droppedFrames,
         downsample: r.frameCount / (r.tokens.length / r.columns),
       });
       setMessage({ kind: 'idle', text: `Reconstructed ${r.frameCount} frames in ${r.timings.total_ms.toFixed(0)} ms.` });
@@ -155,7 +155,7 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
           <p className="mpjpe" data-testid="mpjpe">
             MPJPE <strong>{result.mpjpe.toFixed(4)}</strong> <abbr title={`motion units: ${unit}`}>units</abbr> ·{' '}
             <strong>{result.mpjpePx.toFixed(1)} px</strong> at a 512-px frame
-            <span className="muted"> · {result.tokenizer}, {result.tokens / result.columns} time steps × {result.columns} column{result.columns === 1 ? '' : 's'}
+            <span className="muted"> · {result.tokenizer}, {result.tokenCount / result.columns} time steps × {result.columns} column{result.columns === 1 ? '' : 's'}
               {result.droppedFrames > 0 ? `, last ${result.droppedFrames} frame${result.droppedFrames === 1 ? '' : 's'} left out (length a multiple of ${result.downsample})` : ''}</span>
           </p>
           <ComparePlayer

@@ -1,7 +1,7 @@
 // Renders one COCO-18 frame OpenPose-style: black background, coloured limbs, coloured joint dots.
-import { JOINT_COLORS, JOINT_COUNT, LIMB_COLORS, LIMBS, rgbCss } from '../contracts/skeleton';
+import { JOINT_COLORS, JOINT_COUNT, LIMB_COLORS, LIMBS, VALUES_PER_FRAME, rgbCss } from '../contracts/skeleton';
 import { toCanvas, type Transform } from './fit';
-import { VALUES_PER_FRAME, type Motion } from './motion';
+import type { Motion } from './motion';
 
 export interface DrawStyle { limbWidth: number; jointRadius: number; limbAlpha: number }
 

@@ -1,5 +1,5 @@
 // A motion as the player sees it: flat [frameCount, 18, 2] joint positions plus how to read them.
-import { JOINT_COUNT } from '../contracts/skeleton';
+import { JOINT_COUNT, VALUES_PER_FRAME } from '../contracts/skeleton';
 
 export interface Motion {
   /** Flat [frameCount, 18, 2]; NaN marks a joint that is not there. */
@@ -9,8 +9,6 @@ export interface Motion {
   /** 'down' = image coordinates (y grows downwards), 'up' = y grows upwards. */
   yAxis: 'down' | 'up';
 }
-
-export const VALUES_PER_FRAME = JOINT_COUNT * 2;
 
 export function makeMotion(frames: Float32Array, fps: number, yAxis: 'down' | 'up' = 'down'): Motion {
   const frameCount = frames.length / VALUES_PER_FRAME;

@@ -3,8 +3,8 @@
 // or just the "frames" array (then the bundle's frame rate is assumed). Coordinates are motion units as the
 // bundle's manifest says (normalisation: origin mid-hip, unit body height, x right, y down), joints in
 // COCO-18 order (contracts/coco18.json). Every joint of every frame must be a finite number.
-import { JOINT_COUNT, JOINT_NAMES } from '../contracts/skeleton';
-import { makeMotion, VALUES_PER_FRAME, type Motion } from './motion';
+import { JOINT_COUNT, JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
+import { makeMotion, type Motion } from './motion';
 
 /** Longest motion accepted: 10 minutes at 20 fps; far beyond any clip, small enough not to stall the tab. */
 export const MAX_FILE_FRAMES = 12_000;

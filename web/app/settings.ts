@@ -1,6 +1,7 @@
 // The form's values and how they become an engine request.
-import type { GeneratorSpec } from '../contracts/manifest';
-import type { GenerateRequest } from '../engine/engine';
+import type { GeneratorDefaults, GeneratorSpec } from '../contracts/manifest';
+import type { GenerateRequest } from '../engine/api';
+import { resolveSampling } from '../engine/samplingSettings';
 
 export interface FormValues {
   text: string;
@@ -15,9 +16,9 @@ export interface FormValues {
   steps: number;
 }
 
-export function defaultsFor(spec: GeneratorSpec): Pick<FormValues, 'temperature' | 'topK' | 'topP' | 'guidance' | 'steps'> {
-  const d = spec.defaults;
-  return { temperature: d.temperature ?? 1, topK: d.top_k ?? 0, topP: d.top_p ?? 1, guidance: d.guidance_scale ?? 1, steps: d.steps ?? 10 };
+/** The sampling fields of the form for a generator's manifest defaults (no defaults: the neutral settings). */
+export function samplingFields(defaults: GeneratorDefaults = {}): Pick<FormValues, 'temperature' | 'topK' | 'topP' | 'guidance' | 'steps'> {
+  return resolveSampling(defaults);
 }
 
 /** Auto duration needs a length estimator on masked generators. */

@@ -1,8 +1,8 @@
 // A model bundle's manifest.json: types, validation against contracts/manifest.schema.json (the one
-// source of truth), the cross-field rules a JSON Schema cannot say, and a check that every named file exists.
+// source of truth), the cross-field rules a JSON Schema cannot say, and the list of files it names.
+// It reads nothing itself: the engine fetches the manifest and checks the files (engine/manifestLoader.ts).
 import Ajv, { type ErrorObject } from 'ajv';
 import schema from '../../contracts/manifest.schema.json';
-import type { Loader } from '../engine/loader';
 
 export type Dtype = 'float32' | 'int64' | 'int32' | 'bool';
 export interface TensorSpec { name: string; dtype: Dtype; shape: (number | string)[] }
@@ -135,31 +135,13 @@ function joinRelative(dir: string, name: string): string {
   return dir === '' || dir === '.' ? name : `${dir.replace(/\/+$/, '')}/${name}`;
 }
 
-/** Checks that each file named by the manifest exists next to it with the declared size. */
-export async function checkBundleFiles(m: Manifest, manifestLocation: string, loader: Loader): Promise<void> {
-  const results = await Promise.all(bundleFiles(m).map(async (f) => {
-    const location = loader.resolve(manifestLocation, f.file);
-    const size = await loader.size(location);
-    if (size === null) return `${f.role} file "${f.file}" is missing (looked for ${location})`;
-    if (f.bytes !== undefined && size !== f.bytes) {
-      return `${f.role} file "${f.file}" is ${size} bytes, the manifest says ${f.bytes}`;
-    }
-    return null;
-  }));
-  const problems = results.filter((p): p is string => p !== null);
-  if (problems.length) throw new ManifestError(manifestLocation, problems);
-}
-
-/** Reads, parses, validates and file-checks a manifest. */
-export async function loadManifest(manifestLocation: string, loader: Loader): Promise<Manifest> {
-  const text = await loader.readText(manifestLocation);
+/** Parses and validates a manifest's text; `file` names it in error messages. */
+export function parseManifest(text: string, file: string): Manifest {
   let json: unknown;
   try {
     json = JSON.parse(text);
   } catch (err) {
-    throw new ManifestError(manifestLocation, [`is not valid JSON (${(err as Error).message})`]);
+    throw new ManifestError(file, [`is not valid JSON (${(err as Error).message})`]);
   }
-  const manifest = validateManifest(json, manifestLocation);
-  await checkBundleFiles(manifest, manifestLocation, loader);
-  return manifest;
+  return validateManifest(json, file);
 }

@@ -5,6 +5,8 @@ export type Rgb = readonly [number, number, number];
 
 export const JOINT_NAMES: readonly string[] = coco18.joints;
 export const JOINT_COUNT = coco18.joints.length;
+/** Numbers per frame of a flat [T, 18, 2] motion: x and y of every joint. */
+export const VALUES_PER_FRAME = JOINT_COUNT * 2;
 export const LIMBS: readonly (readonly [number, number])[] = coco18.limbs.map(([a, b]) => [a, b] as const);
 export const JOINT_COLORS: readonly Rgb[] = coco18.colors.map(([r, g, b]) => [r, g, b] as const);
 /** Limb i is drawn in colors[i] (OpenPose convention, see coco18.json colors_note). */

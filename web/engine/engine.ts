@@ -1,92 +1,27 @@
 // The engine: one model bundle, loaded from its manifest, turned into text -> COCO-18 motion.
-import { loadManifest, type GeneratorSpec, type Manifest } from '../contracts/manifest';
-import { JOINT_NAMES } from '../contracts/skeleton';
+import type { GeneratorSpec, Manifest } from '../contracts/manifest';
+import { JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
+import {
+  GenerateRequestError, type GenerateProgress, type GenerateRequest, type GenerateResult, type LoadProgress,
+  type ReconstructRequest, type ReconstructResult,
+} from './api';
+import { tokenCountForSeconds, tokenTiming } from './duration';
 import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
+import { loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
-import { mulberry32, type SamplingOptions } from './sampling';
+import { mulberry32 } from './sampling';
+import { checkSampling, resolveSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
-import { TextEncoderModel, TextInputError } from './text';
+import { TextEncoderModel } from './text';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
-
-export interface LoadProgress { stage: 'manifest' | 'file'; file?: string; done: number; total: number }
-export interface GenerateProgress { stage: 'text' | 'generate' | 'decode'; done: number; total: number }
 
 export interface EngineOptions {
   loader?: Loader;
   runtime?: RuntimeOptions;
   onProgress?: (p: LoadProgress) => void;
 }
-
-export interface GenerateRequest {
-  text: string;
-  /** Generator id; the manifest's first generator when omitted. */
-  generator?: string;
-  seconds: number | 'auto';
-  /** Exact number of motion tokens (time steps); overrides `seconds`. */
-  tokens?: number;
-  seed: number;
-  temperature?: number;
-  topK?: number;
-  topP?: number;
-  guidance?: number;
-  /** Masked generators: decoding iterations. */
-  steps?: number;
-  /** Masked generators: regenerate only `editable` positions of `tokens` (flat [N*columns]). */
-  inpaint?: { tokens: Int32Array; editable: Uint8Array };
-}
-
-export interface GenerateResult {
-  /** [frameCount, 18, 2] in motion units. */
-  frames: Float32Array;
-  frameCount: number;
-  fps: number;
-  /** Flat [timeSteps, columns] codes. */
-  tokens: Int32Array;
-  columns: number;
-  generator: string;
-  seed: number;
-  timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
-}
-
-export interface ReconstructRequest {
-  /** Flat [T, 18, 2] in motion units, every joint present. */
-  frames: Float32Array;
-  /** Frame rate of `frames`; must be the bundle's. */
-  fps: number;
-  /** Tokenizer id. */
-  tokenizer: string;
-}
-
-export interface ReconstructResult {
-  /** The frames compared: the input's first floor(T / downsample) * downsample, flat [frameCount, 18, 2]. */
-  original: Float32Array;
-  /** The tokenizer's decoding of `tokens`, flat [frameCount, 18, 2]. */
-  motion: Float32Array;
-  frameCount: number;
-  /** Input frames left out to make the length a multiple of the tokenizer's downsample. */
-  droppedFrames: number;
-  fps: number;
-  /** Flat [timeSteps, columns] codes. */
-  tokens: Int32Array;
-  columns: number;
-  tokenizer: string;
-  /** Mean per-joint position error in motion units (the bundle's normalisation unit). */
-  mpjpe: number;
-  /** The same in pixels of a 512-pixel frame (reconstruct.ts, PIXELS_PER_UNIT). */
-  mpjpePx: number;
-  timings: { encode_ms: number; decode_ms: number; total_ms: number };
-}
-
-export class GenerateRequestError extends Error {
-  constructor(message: string) {
-    super(message);
-    this.name = 'GenerateRequestError';
-  }
-}
-
-export { TextInputError };
 
 const now = () => performance.now();
 
@@ -180,32 +115,6 @@ export class Engine {
     return pending;
   }
 
-  /** Token count for a duration: round(seconds * fps / downsample), clamped to 1..max_tokens. */
-  tokensForSeconds(spec: GeneratorSpec, seconds: number): number {
-    if (!Number.isFinite(seconds) || seconds <= 0) throw new GenerateRequestError(`Duration must be a positive number of seconds, got ${seconds}`);
-    const downsample = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!.downsample;
-    const n = Math.round((seconds * this.manifest.motion.fps) / downsample);
-    return Math.max(1, Math.min(spec.max_tokens, n));
-  }
-
-  samplingOptions(spec: GeneratorSpec, req: GenerateRequest): SamplingOptions & { steps: number } {
-    const d = spec.defaults;
-    const opts = {
-      temperature: req.temperature ?? d.temperature ?? 1,
-      topK: req.topK ?? d.top_k ?? 0,
-      topP: req.topP ?? d.top_p ?? 1,
-      guidance: req.guidance ?? d.guidance_scale ?? 1,
-      steps: req.steps ?? d.steps ?? 10,
-    };
-    const bad = (what: string) => { throw new GenerateRequestError(what); };
-    if (!(opts.temperature >= 0)) bad(`Temperature must be 0 or more, got ${opts.temperature}`);
-    if (!Number.isInteger(opts.topK) || opts.topK < 0) bad(`Top-k must be a whole number, 0 or more, got ${opts.topK}`);
-    if (!(opts.topP > 0 && opts.topP <= 1)) bad(`Top-p must be in (0, 1], got ${opts.topP}`);
-    if (!(opts.guidance >= 0)) bad(`Guidance must be 0 or more, got ${opts.guidance}`);
-    if (!Number.isInteger(opts.steps) || opts.steps < 1) bad(`Steps must be a whole number, 1 or more, got ${opts.steps}`);
-    return opts;
-  }
-
   /** Encodes a motion with one tokenizer, decodes the codes, and measures the error against the input. */
   async reconstruct(req: ReconstructRequest): Promise<ReconstructResult> {
     const start = now();
@@ -225,9 +134,9 @@ export class Engine {
     const motion = await tokenizer.decode(tokens);
     const end = now();
     const error = mpjpe(original, motion);
-    const frameCount = original.length / 36;
+    const frameCount = original.length / VALUES_PER_FRAME;
     return {
-      original, motion, frameCount, droppedFrames: req.frames.length / 36 - frameCount, fps, tokens, columns,
+      original, motion, frameCount, droppedFrames: req.frames.length / VALUES_PER_FRAME - frameCount, fps, tokens, columns,
       tokenizer: req.tokenizer, mpjpe: error, mpjpePx: unitsToPixels(error),
       timings: { encode_ms: encoded - start, decode_ms: end - encoded, total_ms: end - start },
     };
@@ -237,10 +146,12 @@ export class Engine {
     const start = now();
     const spec = this.generatorSpec(req.generator);
     if (!Number.isInteger(req.seed)) throw new GenerateRequestError(`Seed must be a whole number, got ${req.seed}`);
-    const opts = this.samplingOptions(spec, req);
-    if (req.tokens !== undefined && !(Number.isInteger(req.tokens) && req.tokens >= 1 && req.tokens <= spec.max_tokens)) {
-      throw new GenerateRequestError(`Token count must be a whole number in 1..${spec.max_tokens}, got ${req.tokens}`);
+    const opts = checkSampling(resolveSampling(spec.defaults, req));
+    const { tokenCount } = req;
+    if (tokenCount !== undefined && !(Number.isInteger(tokenCount) && tokenCount >= 1 && tokenCount <= spec.max_tokens)) {
+      throw new GenerateRequestError(`Token count must be a whole number in 1..${spec.max_tokens}, got ${tokenCount}`);
     }
+    const timing = tokenTiming(this.manifest, spec);
     const tokenized = this.text.tokenize(req.text);
     const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
 
@@ -254,16 +165,16 @@ export class Engine {
     let codes: Int32Array;
     if (generator.kind === 'autoregressive') {
       if (req.inpaint) throw new GenerateRequestError('Inpainting needs a masked generator');
-      const length = req.tokens ?? (req.seconds === 'auto' ? null : this.tokensForSeconds(spec, req.seconds));
+      const length = tokenCount ?? (req.seconds === 'auto' ? null : tokenCountForSeconds(req.seconds, timing));
       codes = await generator.generate(text, length, opts, rng, trace);
       if (codes.length === 0) throw new Error('The model ended the motion before its first token; try another seed or a fixed duration');
     } else {
       const C = generator.tokenizer.columns;
       let length: number;
       if (req.inpaint) length = req.inpaint.tokens.length / C;
-      else if (req.tokens !== undefined) length = req.tokens;
+      else if (tokenCount !== undefined) length = tokenCount;
       else if (req.seconds === 'auto') length = await generator.estimateLength(text);
-      else length = this.tokensForSeconds(spec, req.seconds);
+      else length = tokenCountForSeconds(req.seconds, timing);
       codes = await generator.generate(text, { length, steps: opts.steps, kept: req.inpaint?.tokens, editable: req.inpaint?.editable }, opts, rng, trace);
     }
     const generated = now();
@@ -274,7 +185,7 @@ export class Engine {
     onProgress({ stage: 'decode', done: 1, total: 1 });
     return {
       frames,
-      frameCount: frames.length / 36,
+      frameCount: frames.length / VALUES_PER_FRAME,
       fps: this.manifest.motion.fps,
       tokens: codes,
       columns: tokenizer.spec.columns,

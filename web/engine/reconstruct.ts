@@ -1,8 +1,6 @@
 // Tokenizer reconstruction of one motion (the 2CM-GPT paper's Figure 3) and its error, measured as
 // export/motionscribe/eval/reconstruction.py measures it, so figures here and in its tables agree.
-import { JOINT_COUNT } from '../contracts/skeleton';
-
-const VALUES_PER_FRAME = JOINT_COUNT * 2;
+import { JOINT_COUNT, VALUES_PER_FRAME } from '../contracts/skeleton';
 
 /**
  * Pixels per motion unit in a 512-pixel frame in which the body height (the motion unit) spans 80% of the

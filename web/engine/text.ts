@@ -2,15 +2,9 @@
 // text encoder ONNX.
 import { AutoTokenizer, env, type PreTrainedTokenizer } from '@huggingface/transformers';
 import type { Manifest } from '../contracts/manifest';
+import { TextInputError } from './api';
 import { createSession, finiteFloats, int64Tensor, type ort } from './session';
 import { tokenizerFolder } from './tokenizerFolder';
-
-export class TextInputError extends Error {
-  constructor(message: string) {
-    super(message);
-    this.name = 'TextInputError';
-  }
-}
 
 /**
  * transformers.js 4.3 skips its local-file check when the local path is a full http(s) URL (and remote

@@ -1,12 +1,10 @@
 // The motion tokenizer: motion units <-> discrete codes, through the encoder/decoder ONNX graphs.
-import { JOINT_COUNT } from '../contracts/skeleton';
+import { JOINT_COUNT, VALUES_PER_FRAME } from '../contracts/skeleton';
 import type { TokenizerSpec } from '../contracts/manifest';
 import { finiteFloats, float32Tensor, int64Tensor, integers, type ort } from './session';
 
 export const TOKENIZER_ENCODER_IO = { inputs: ['motion'], outputs: ['tokens'] } as const;
 export const TOKENIZER_DECODER_IO = { inputs: ['tokens'], outputs: ['motion'] } as const;
-
-const VALUES_PER_FRAME = JOINT_COUNT * 2;
 
 /** Repeats the last frame until the frame count is a multiple of `multiple` (the contract's padding). */
 export function padFrames(frames: Float32Array, multiple: number): Float32Array {

@@ -2,7 +2,7 @@
 import type { Manifest } from '../contracts/manifest';
 import type {
   GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
-} from '../engine/engine';
+} from '../engine/api';
 import type { WorkerError, WorkerRequest, WorkerResponse } from './protocol';
 
 export class EngineError extends Error {

@@ -1,10 +1,10 @@
 /// <reference lib="webworker" />
 // The engine in a module worker, so model loading and inference never block the page.
 import { ManifestError } from '../contracts/manifest';
-import { Engine, GenerateRequestError } from '../engine/engine';
+import { GenerateRequestError, TextInputError } from '../engine/api';
+import { Engine } from '../engine/engine';
 import { LoadError } from '../engine/loader';
 import { ModelLoadError, maxThreadCount } from '../engine/session';
-import { TextInputError } from '../engine/text';
 import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
 

@@ -1,6 +1,6 @@
 // Progress from the worker to the page, thinned: the page re-renders on every message, and 49 AR steps in
 // ~150 ms would otherwise cost the page (and the cores ORT shares with it) a render every 3 ms.
-import type { GenerateProgress, LoadProgress } from '../engine/engine';
+import type { GenerateProgress, LoadProgress } from '../engine/api';
 
 type Progress = LoadProgress | GenerateProgress;
 

@@ -3,7 +3,7 @@
 import type { Manifest } from '../contracts/manifest';
 import type {
   GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
-} from '../engine/engine';
+} from '../engine/api';
 
 export type WorkerRequest =
   | { type: 'load'; id: number; manifestUrl: string; threads?: number }

@@ -1,0 +1,85 @@
+// What callers of the engine send and get back (directly or through the worker), and the errors their
+// requests can cause. No runtime imports beyond this file, so the page can use it without loading the engine.
+
+export interface LoadProgress { stage: 'manifest' | 'file'; file?: string; done: number; total: number }
+export interface GenerateProgress { stage: 'text' | 'generate' | 'decode'; done: number; total: number }
+
+/** Sampling settings a request may set; each one left out comes from the generator's manifest defaults. */
+export interface SamplingSettings {
+  temperature?: number;
+  topK?: number;
+  topP?: number;
+  guidance?: number;
+  /** Masked generators: decoding iterations. */
+  steps?: number;
+}
+
+export interface GenerateRequest extends SamplingSettings {
+  text: string;
+  /** Generator id; the manifest's first generator when omitted. */
+  generator?: string;
+  seconds: number | 'auto';
+  /** Exact number of motion tokens (time steps); overrides `seconds`. */
+  tokenCount?: number;
+  seed: number;
+  /** Masked generators: regenerate only `editable` positions of `tokens` (flat [N*columns] codes). */
+  inpaint?: { tokens: Int32Array; editable: Uint8Array };
+}
+
+export interface GenerateResult {
+  /** [frameCount, 18, 2] in motion units. */
+  frames: Float32Array;
+  frameCount: number;
+  fps: number;
+  /** Flat [timeSteps, columns] codes. */
+  tokens: Int32Array;
+  columns: number;
+  generator: string;
+  seed: number;
+  timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
+}
+
+export interface ReconstructRequest {
+  /** Flat [T, 18, 2] in motion units, every joint present. */
+  frames: Float32Array;
+  /** Frame rate of `frames`; must be the bundle's. */
+  fps: number;
+  /** Tokenizer id. */
+  tokenizer: string;
+}
+
+export interface ReconstructResult {
+  /** The frames compared: the input's first floor(T / downsample) * downsample, flat [frameCount, 18, 2]. */
+  original: Float32Array;
+  /** The tokenizer's decoding of `tokens`, flat [frameCount, 18, 2]. */
+  motion: Float32Array;
+  frameCount: number;
+  /** Input frames left out to make the length a multiple of the tokenizer's downsample. */
+  droppedFrames: number;
+  fps: number;
+  /** Flat [timeSteps, columns] codes. */
+  tokens: Int32Array;
+  columns: number;
+  tokenizer: string;
+  /** Mean per-joint position error in motion units (the bundle's normalisation unit). */
+  mpjpe: number;
+  /** The same in pixels of a 512-pixel frame (reconstruct.ts, PIXELS_PER_UNIT). */
+  mpjpePx: number;
+  timings: { encode_ms: number; decode_ms: number; total_ms: number };
+}
+
+/** A request the engine cannot carry out as asked: a bad setting, an unknown generator or tokenizer. */
+export class GenerateRequestError extends Error {
+  constructor(message: string) {
+    super(message);
+    this.name = 'GenerateRequestError';
+  }
+}
+
+/** Text the text encoder cannot take: empty, or longer than it reads. */
+export class TextInputError extends Error {
+  constructor(message: string) {
+    super(message);
+    this.name = 'TextInputError';
+  }
+}
