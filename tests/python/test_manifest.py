@@ -1,11 +1,13 @@
 import copy
 import json
+import re
 import shutil
 
 import pytest
 
 from motionscribe.fixtures import DEFAULT_OUT
 from motionscribe.manifest import BundleError, dumps, onnx_entry, validate_bundle, validate_manifest
+from motionscribe.paths import REPO_ROOT
 
 
 @pytest.fixture(scope="module")
@@ -41,42 +43,52 @@ def test_onnx_entry_reads_the_graph():
     assert entry["outputs"][1]["shape"][1] == "B"
 
 
-def test_schema_rejects_bad_manifests(manifest):
-    bad = copy.deepcopy(manifest)
-    bad["skeleton"] = "coco17"
-    with pytest.raises(BundleError, match="schema"):
-        validate_manifest(bad)
-    bad = copy.deepcopy(manifest)
-    bad["generators"][0]["tokenizer"] = "nope"
-    with pytest.raises(BundleError, match="unknown tokenizer"):
-        validate_manifest(bad)
-    bad = copy.deepcopy(manifest)
-    bad["generators"][0]["special_tokens"]["end"] = 0
-    with pytest.raises(BundleError, match="special_tokens"):
-        validate_manifest(bad)
-    bad = copy.deepcopy(manifest)
-    bad["generators"][0]["cache"]["length"] += 1
-    with pytest.raises(BundleError, match="cache.length"):
-        validate_manifest(bad)
-    bad = copy.deepcopy(manifest)
-    del bad["generators"][0]["text_onnx"]
-    with pytest.raises(BundleError, match="needs text_onnx"):
-        validate_manifest(bad)
-    bad = copy.deepcopy(manifest)
-    masked = next(g for g in bad["generators"] if g["kind"] == "masked")
-    masked["text_onnx"] = bad["generators"][0]["text_onnx"]
-    with pytest.raises(BundleError, match="only autoregressive generators have text_onnx"):
+BAD_MANIFESTS = json.loads((REPO_ROOT / "tests" / "fixtures" / "bad_manifests.json").read_text())
+
+
+def _pointer(path):
+    return [part.replace("~1", "/").replace("~0", "~") for part in path.split("/")[1:]]
+
+
+def _parent(doc, path):
+    *parents, last = _pointer(path)
+    for part in parents:
+        doc = doc[int(part)] if isinstance(doc, list) else doc[part]
+    return doc, (int(last) if isinstance(doc, list) and last != "-" else last)
+
+
+def _apply_patch(doc, patch):
+    """The RFC 6902 operations the shared bad-manifest cases use: add, replace, remove, copy."""
+    for op in patch:
+        parent, key = _parent(doc, op["path"])
+        if op["op"] == "remove":
+            del parent[key]
+            continue
+        if op["op"] == "copy":
+            source, source_key = _parent(doc, op["from"])
+            value = copy.deepcopy(source[source_key])
+        else:
+            value = copy.deepcopy(op["value"])
+        if op["op"] == "add" and isinstance(parent, list):
+            parent.insert(len(parent) if key == "-" else key, value)
+        else:
+            parent[key] = value
+    return doc
+
+
+@pytest.mark.parametrize("case", BAD_MANIFESTS["cases"], ids=lambda case: case["name"])
+def test_rejects_the_shared_bad_manifests(case):
+    base = json.loads((REPO_ROOT / BAD_MANIFESTS["base"]).read_text())
+    bad = copy.deepcopy(case["manifest"]) if "manifest" in case else _apply_patch(base, case["patch"])
+    with pytest.raises(BundleError, match=re.escape(case["expect"]["python"])):
         validate_manifest(bad)
 
 
 def test_a_bundle_of_tokenizers_only_is_valid(manifest):
-    # no text-to-motion yet, but reconstruction works: generators may be empty, tokenizers may not
+    # no text-to-motion yet, but reconstruction works: generators may be empty (no tokenizers: a shared bad case)
     tokenizers_only = copy.deepcopy(manifest)
     tokenizers_only["generators"] = []
     validate_manifest(tokenizers_only)
-    tokenizers_only["tokenizers"] = []
-    with pytest.raises(BundleError, match="schema"):
-        validate_manifest(tokenizers_only)
 
 
 def test_wrong_sha256_is_rejected(bundle):

@@ -3,7 +3,7 @@ import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { describe, expect, it } from 'vitest';
 import coco18 from '../../contracts/coco18.json';
-import { ManifestError, validateManifest, type Manifest } from '../../web/contracts/manifest';
+import { ManifestError, parseManifest, validateManifest, type Manifest } from '../../web/contracts/manifest';
 import { JOINT_COLORS, JOINT_COUNT, JOINT_NAMES, LIMB_COLORS, LIMBS, MIRROR, VALUES_PER_FRAME, jointIndex } from '../../web/contracts/skeleton';
 import { checkBundleFiles } from '../../web/engine/manifestLoader';
 import { fileLoader } from './fileLoader';
@@ -60,6 +60,45 @@ function minimalManifest(): Manifest {
   };
 }
 
+// Cases shared with tests/python/test_manifest.py: each side must reject every one.
+const REPO_ROOT = path.resolve(__dirname, '../..');
+interface PatchOp { op: 'add' | 'replace' | 'remove' | 'copy'; path: string; from?: string; value?: unknown }
+interface BadManifest { name: string; manifest?: unknown; patch?: PatchOp[]; expect: { python: string; web: string } }
+const BAD_MANIFESTS: { base: string; cases: BadManifest[] } = JSON.parse(
+  readFileSync(path.join(REPO_ROOT, 'tests/fixtures/bad_manifests.json'), 'utf8'),
+);
+
+type Json = Record<string, unknown> | unknown[];
+
+function parentOf(doc: Json, pointer: string): [Json, string] {
+  const parts = pointer.split('/').slice(1).map((p) => p.replace(/~1/g, '/').replace(/~0/g, '~'));
+  const last = parts.pop()!;
+  let node = doc;
+  for (const part of parts) node = (node as Record<string, unknown>)[part] as Json;
+  return [node, last];
+}
+
+/** The RFC 6902 operations the shared cases use: add, replace, remove, copy. */
+function applyPatch(doc: Json, patch: PatchOp[]): Json {
+  for (const op of patch) {
+    const [parent, key] = parentOf(doc, op.path);
+    if (op.op === 'remove') {
+      if (Array.isArray(parent)) parent.splice(Number(key), 1);
+      else delete parent[key];
+      continue;
+    }
+    let value = op.value;
+    if (op.op === 'copy') {
+      const [source, sourceKey] = parentOf(doc, op.from!);
+      value = (source as Record<string, unknown>)[sourceKey];
+    }
+    value = structuredClone(value);
+    if (op.op === 'add' && Array.isArray(parent)) parent.splice(key === '-' ? parent.length : Number(key), 0, value);
+    else (parent as Record<string, unknown>)[key] = value;
+  }
+  return doc;
+}
+
 function rejection(json: unknown): string {
   try {
     validateManifest(json, 'models/x/manifest.json');
@@ -82,57 +121,21 @@ describe('manifest validation', () => {
     await checkBundleFiles(manifest, FIXTURE_MANIFEST, fileLoader());
   });
 
-  it('accepts a bundle of tokenizers only (no generators), but not one without tokenizers', () => {
+  it('accepts a bundle of tokenizers only (no generators)', () => {
     const m = minimalManifest();
     m.generators = [];
     expect(validateManifest(m, 'm.json').generators).toEqual([]);
-    m.tokenizers = [];
-    expect(rejection(m)).toContain('field /tokenizers must NOT have fewer than 1 items');
   });
 
-  it('names the file and the missing field', () => {
-    const m: Partial<Manifest> = minimalManifest();
-    delete m.provenance;
-    const message = rejection(m);
+  it.each(BAD_MANIFESTS.cases.map((c) => [c.name, c] as const))('rejects the shared bad manifest "%s", naming the file and what is wrong', (_name, c) => {
+    const base = JSON.parse(readFileSync(path.join(REPO_ROOT, BAD_MANIFESTS.base), 'utf8'));
+    const message = rejection(c.manifest !== undefined ? structuredClone(c.manifest) : applyPatch(base, c.patch ?? []));
     expect(message).toContain('models/x/manifest.json');
-    expect(message).toContain('missing required field "provenance"');
+    expect(message).toContain(c.expect.web);
   });
 
-  it('names the field with a bad enum value and lists the allowed ones', () => {
-    const m = minimalManifest();
-    (m.generators[0] as { kind: string }).kind = 'diffusion';
-    expect(rejection(m)).toMatch(/field \/generators\/0\/kind must be one of "autoregressive", "masked"/);
-  });
-
-  it('names an unknown field', () => {
-    expect(rejection({ ...minimalManifest(), colour: 'red' })).toContain('unknown field "colour"');
-  });
-
-  it('rejects a generator naming a tokenizer that does not exist', () => {
-    const m = minimalManifest();
-    m.generators[0].tokenizer = 'nope';
-    expect(rejection(m)).toContain('names tokenizer "nope", which is not in /tokenizers');
-  });
-
-  it('rejects missing or colliding special tokens and a short cache', () => {
-    const m = minimalManifest();
-    m.generators[0].special_tokens = { end: 3, begin: 7 };
-    m.generators[0].cache!.length = 10;
-    const message = rejection(m);
-    expect(message).toContain('special_tokens.end = 3 collides with codes 0..5');
-    expect(message).toContain('missing special_tokens.pad');
-    expect(message).toContain('cache.length 10 is less than max_tokens + 1 (11)');
-  });
-
-  it('requires the text graph of an autoregressive generator and refuses it on a masked one', () => {
-    const ar = minimalManifest();
-    delete ar.generators[0].text_onnx;
-    expect(rejection(ar)).toContain('is autoregressive but has no "text_onnx"');
-    const masked = minimalManifest();
-    masked.tokenizers[0] = { ...masked.tokenizers[0], kind: 'joint2d', columns: 2, joint_groups: [[0], [1]] } as never;
-    masked.generators[0] = { ...masked.generators[0], kind: 'masked', special_tokens: { mask: 6, pad: 7 } };
-    delete masked.generators[0].cache;
-    expect(rejection(masked)).toContain('is masked but has a "text_onnx" (autoregressive only)');
+  it('says which JSON is broken and where', () => {
+    expect(() => parseManifest('{"schema_version": 1,', 'models/x/manifest.json')).toThrow(/models\/x\/manifest.json: is not valid JSON/);
   });
 
   it('reports missing files and wrong sizes by role and name', async () => {

@@ -95,8 +95,8 @@ function crossFieldProblems(m: Manifest): string[] {
     }
     if (g.kind === 'autoregressive') {
       if (!g.cache) problems.push(`${at} is autoregressive but has no "cache"`);
-      else if (g.cache.length < g.max_tokens + 1) {
-        problems.push(`${at} cache.length ${g.cache.length} is less than max_tokens + 1 (${g.max_tokens + 1})`);
+      else if (g.cache.length !== g.max_tokens + 1) {
+        problems.push(`${at} cache.length ${g.cache.length} is not max_tokens + 1 (${g.max_tokens + 1})`);
       }
       if (!g.text_onnx) problems.push(`${at} is autoregressive but has no "text_onnx"`);
       if (tokenizer.columns !== 1) problems.push(`${at} is autoregressive but its tokenizer has ${tokenizer.columns} columns`);
