@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from . import sampling, step_functions
+from .paths import REPO_ROOT
 from .sampling import Mulberry32, SamplerSettings
-from .skeleton import REPO_ROOT
 
 GOLDEN_DIR = REPO_ROOT / "tests" / "fixtures" / "golden"
 FORMAT_VERSION = 1

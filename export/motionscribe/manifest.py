@@ -13,7 +13,7 @@ import jsonschema
 import onnx
 
 from .checksum import sha256_file
-from .skeleton import CONTRACTS_DIR
+from .paths import CONTRACTS_DIR
 
 SCHEMA_PATH = CONTRACTS_DIR / "manifest.schema.json"
 MANIFEST_NAME = "manifest.json"

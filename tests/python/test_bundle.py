@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from motionscribe import onnx_export
-from motionscribe.bundle import EXPORT_DIR, BundleError, build_bundle, collect_metrics, update_index
+from motionscribe.bundle import BundleError, build_bundle, collect_metrics, update_index
 from motionscribe.eval.reconstruction import load_tokenizer
 from motionscribe.manifest import validate_bundle
 from motionscribe.models import config_path
@@ -14,10 +14,10 @@ from motionscribe.models.ar.transformer import ARConfig, ARTransformer
 from motionscribe.models.length_estimator import LengthConfig, LengthEstimator
 from motionscribe.models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 from motionscribe.models.vq import VQConfig, build_tokenizer
-from motionscribe.skeleton import REPO_ROOT
+from motionscribe.paths import CONFIG_DIR, EXPORT_DIR, MODELS_DIR
 from motionscribe.synthetic import pose_std, standing_pose, synthetic_motion
 
-MINILM = REPO_ROOT / "public" / "models" / "minilm"
+MINILM = MODELS_DIR / "minilm"
 
 
 def _save(path, model, config_name, step=7):
@@ -190,7 +190,7 @@ def test_index_update_is_idempotent_and_keeps_the_default(workspace):
 
 
 def test_the_bandai_bundle_config_is_non_commercial_and_default_only_with_generators():
-    config = json.loads((EXPORT_DIR / "configs" / "bundle_bandai.json").read_text())
+    config = json.loads((CONFIG_DIR / "bundle_bandai.json").read_text())
     p = config["provenance"]
     assert p["licence"] == "CC BY-NC 4.0" and p["commercial_use"] is False
     assert "Bandai-Namco-Research-Motiondataset" in p["data"]

@@ -6,12 +6,11 @@ import pytest
 
 from motionscribe import goldens
 from motionscribe.manifest import validate_bundle
-from motionscribe.skeleton import REPO_ROOT
+from motionscribe.paths import CONFIG_DIR, MODELS_DIR, RESULTS_DIR
 
 from closeness import assert_close_json
 
-MODELS = REPO_ROOT / "public" / "models"
-INDEX = json.loads((MODELS / "index.json").read_text())
+INDEX = json.loads((MODELS_DIR / "index.json").read_text())
 SHIPPED = [b for b in INDEX["bundles"] if b["id"] != "fixtures"]
 
 
@@ -21,7 +20,7 @@ def test_index_default_is_listed():
 
 @pytest.mark.parametrize("entry", SHIPPED, ids=[b["id"] for b in SHIPPED])
 def test_shipped_bundle_is_valid_and_non_commercial(entry):
-    folder = (MODELS / entry["path"]).parent
+    folder = (MODELS_DIR / entry["path"]).parent
     manifest = validate_bundle(folder)
     assert not manifest.get("fixture", False)
     assert manifest["provenance"]["commercial_use"] is False and "NC" in manifest["provenance"]["licence"]
@@ -30,7 +29,7 @@ def test_shipped_bundle_is_valid_and_non_commercial(entry):
 
 @pytest.mark.parametrize("entry", SHIPPED, ids=[b["id"] for b in SHIPPED])
 def test_shipped_bundle_goldens_are_current(entry):
-    folder = (MODELS / entry["path"]).parent
+    folder = (MODELS_DIR / entry["path"]).parent
     path = goldens.GOLDEN_DIR / f"{entry['id']}_bundle.json"
     assert path.exists(), f"write them: uv run python -m motionscribe.goldens --bundle {folder} --golden-name {path.name}"
     assert_close_json(json.loads(path.read_text()), goldens.build_bundle_goldens(folder))
@@ -38,12 +37,11 @@ def test_shipped_bundle_goldens_are_current(entry):
 
 def test_sampling_defaults_are_the_validation_sweeps_picks():
     """The test table and the app sample as the validation sweep chose (never tuned on test)."""
-    export = REPO_ROOT / "export"
-    sweep = json.loads((export / "results" / "sampling_sweep.json").read_text())
-    evaluation = json.loads((export / "configs" / "generation_eval.json").read_text())["rows"]
-    bundle = {g["id"]: g["defaults"] for g in json.loads((export / "configs" / "bundle_bandai.json").read_text())["generators"]}
+    sweep = json.loads((RESULTS_DIR / "sampling_sweep.json").read_text())
+    evaluation = json.loads((CONFIG_DIR / "generation_eval.json").read_text())["rows"]
+    bundle = {g["id"]: g["defaults"] for g in json.loads((CONFIG_DIR / "bundle_bandai.json").read_text())["generators"]}
     assert sweep["split"] == "val" and sweep["rows"]
-    plan = json.loads((export / "configs" / "sampling_sweep.json").read_text())
+    plan = json.loads((CONFIG_DIR / "sampling_sweep.json").read_text())
     targets = {**{key: key for key in sweep["rows"]}, **plan.get("follow", {})}
     for key, leader in targets.items():
         picked = sweep["rows"][leader]["picked"]

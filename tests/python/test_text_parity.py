@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from motionscribe.checksum import sha256_file
-from motionscribe.text.export import DEFAULT_BUNDLE, REPO_ROOT, INT8_FILE, _symmetric_int8
+from motionscribe.paths import CONTRACTS_DIR
+from motionscribe.text.export import DEFAULT_BUNDLE, INT8_FILE, _symmetric_int8
 from motionscribe.text.goldens import load_goldens
 from motionscribe.text.minilm import SentenceEncoder
 
@@ -61,7 +62,7 @@ def test_int8_bundle_holds_cosine_on_every_golden(goldens, encoder):
 
 
 def test_bundle_entry_is_a_valid_manifest_text_encoder():
-    schema = json.loads((REPO_ROOT / "contracts" / "manifest.schema.json").read_text())
+    schema = json.loads((CONTRACTS_DIR / "manifest.schema.json").read_text())
     entry = json.loads((DEFAULT_BUNDLE / "text_encoder.json").read_text())["manifest_entry"]
     subschema = {**schema["properties"]["text_encoder"], "definitions": schema["definitions"]}
     jsonschema.validate(entry, subschema)

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
-DEFAULT_DATA_DIR = REPO_ROOT / "data" / "bandai"
+from motionscribe.paths import DEFAULT_DATA_DIR
 
 
 @dataclass

@@ -21,10 +21,10 @@ from safetensors.torch import load_file, save_file
 from torch import nn
 
 from ..checksum import sha256_file
+from ..paths import CHECKPOINTS_DIR, CONFIG_DIR
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
-DEFAULT_CONFIG = REPO_ROOT / "export" / "configs" / "evaluator.json"
-DEFAULT_WEIGHTS = REPO_ROOT / "export" / "checkpoints" / "evaluator" / "evaluator.safetensors"
+DEFAULT_CONFIG = CONFIG_DIR / "evaluator.json"
+DEFAULT_WEIGHTS = CHECKPOINTS_DIR / "evaluator" / "evaluator.safetensors"
 RIGHT_HIP, LEFT_HIP = 8, 11  # contracts/coco18.json
 FEATURES_PER_FRAME = 18 * 2 + 2 + 18 * 2
 

@@ -21,9 +21,10 @@ from typing import Sequence
 import numpy as np
 
 from ..data.captions import content_phrases, load_bank
+from ..paths import CONFIG_DIR
 from . import metrics
 
-DEFAULT_PARAPHRASES = Path(__file__).resolve().parents[2] / "configs" / "paraphrases.json"
+DEFAULT_PARAPHRASES = CONFIG_DIR / "paraphrases.json"
 
 
 @dataclass(frozen=True)

@@ -19,10 +19,9 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 
 from motionscribe.eval import metrics
+from motionscribe.paths import REPO_ROOT
 
 Generator = Callable[[Sequence[str], Sequence[int], np.random.Generator], list[np.ndarray]]
-REPO_ROOT = Path(__file__).resolve().parents[3]
-RESULTS_DIR = REPO_ROOT / "export" / "results"
 
 
 class FeatureEvaluator(Protocol):

@@ -23,6 +23,7 @@ import torch
 
 from ..data.dataset import MotionDataset
 from ..models.vq import DOWNSAMPLE, MotionVQ, build_tokenizer
+from ..paths import DEFAULT_DATA_DIR
 from ..skeleton import JOINTS
 from ..train.tokens import pad_to_multiple
 from .metrics import diversity, fid, mean_and_interval
@@ -141,7 +142,7 @@ def evaluate(tokenizers: dict[str, MotionVQ], ds: MotionDataset, repeats: int = 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--tokenizer", action="append", required=True, metavar="NAME=CHECKPOINT")
-    p.add_argument("--data", default=str(Path(__file__).resolve().parents[3] / "data" / "bandai"))
+    p.add_argument("--data", default=str(DEFAULT_DATA_DIR))
     p.add_argument("--split", default="test")
     p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--out", required=True)

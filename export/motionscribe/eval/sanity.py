@@ -23,13 +23,14 @@ import torch
 
 from motionscribe.eval.data import load_split
 from motionscribe.eval.evaluator import DEFAULT_WEIGHTS, Evaluator
-from motionscribe.eval.protocol import (REPO_ROOT, RESULTS_DIR, FeatureCache, Generator, ProtocolConfig, EvalSet,
-                                        evaluate_row, results_document, write_results)
+from motionscribe.eval.protocol import (FeatureCache, Generator, ProtocolConfig, EvalSet, evaluate_row, results_document,
+                                        write_results)
 from motionscribe.eval.tables import results_markdown
+from motionscribe.paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR
 
-DEFAULT_PROTOCOL = REPO_ROOT / "export" / "configs" / "eval_protocol.json"
+DEFAULT_PROTOCOL = CONFIG_DIR / "eval_protocol.json"
 DEFAULT_OUT = RESULTS_DIR / "evaluator_sanity.json"
-DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "evaluator.md"
+DEFAULT_TABLE = DOCS_RESULTS_DIR / "evaluator.md"
 
 
 def frozen_first_frame(motion: np.ndarray) -> np.ndarray:

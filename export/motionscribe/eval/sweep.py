@@ -25,15 +25,16 @@ from pathlib import Path
 
 import torch
 
+from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR
 from ..train.runtime import load_config
 from .data import DEFAULT_DATA_DIR, load_split
-from .generation import DEFAULT_CONFIG, EXPORT_DIR, build_row, protocol_config, relative, text_features
-from .protocol import REPO_ROOT, RESULTS_DIR, EvalSet, FeatureCache, evaluate_row, write_results
+from .generation import DEFAULT_CONFIG, build_row, protocol_config, relative, text_features
+from .protocol import EvalSet, FeatureCache, evaluate_row, write_results
 
-DEFAULT_SWEEP = EXPORT_DIR / "configs" / "sampling_sweep.json"
+DEFAULT_SWEEP = CONFIG_DIR / "sampling_sweep.json"
 DEFAULT_OUT = RESULTS_DIR / "sampling_sweep.json"
-DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "sampling_sweep.md"
-DEFAULT_BUNDLE_CONFIG = EXPORT_DIR / "configs" / "bundle_bandai.json"
+DEFAULT_TABLE = DOCS_RESULTS_DIR / "sampling_sweep.md"
+DEFAULT_BUNDLE_CONFIG = CONFIG_DIR / "bundle_bandai.json"
 KEPT_METRICS = ("r_precision_top1", "r_precision_top3", "fid", "mm_dist", "diversity", "multimodality")
 
 

@@ -9,7 +9,7 @@ import argparse
 import json
 from pathlib import Path
 
-from motionscribe.eval.protocol import REPO_ROOT
+from motionscribe.paths import REPO_ROOT
 
 COLUMNS = [
     ("r_precision_top1", "R-prec top-1 ↑"),

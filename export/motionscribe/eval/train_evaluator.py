@@ -24,8 +24,9 @@ from tqdm import tqdm
 
 from motionscribe.eval import metrics
 from motionscribe.eval.data import Clip, load_split
-from motionscribe.eval.evaluator import (DEFAULT_CONFIG, REPO_ROOT, EvaluatorConfig, EvaluatorModel, frame_features,
-                                         pad_motions, save_weights)
+from motionscribe.eval.evaluator import (DEFAULT_CONFIG, EvaluatorConfig, EvaluatorModel, frame_features, pad_motions,
+                                         save_weights)
+from motionscribe.paths import REPO_ROOT
 
 
 def feature_statistics(clips: list[Clip]) -> tuple[torch.Tensor, torch.Tensor]:

@@ -3,7 +3,7 @@
 
 from pathlib import Path
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
+from ..paths import CONFIG_DIR
 
 
 def config_path(name: str) -> Path:

@@ -26,11 +26,11 @@ import torch
 from onnx import helper, numpy_helper
 
 from motionscribe.checksum import sha256_file
+from motionscribe.paths import MODELS_DIR, REPO_ROOT
 from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, load_encoder, model_dir
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_FP32 = REPO_ROOT / "data" / "minilm-fp32.onnx"
-DEFAULT_BUNDLE = REPO_ROOT / "public" / "models" / "minilm"
+DEFAULT_BUNDLE = MODELS_DIR / "minilm"
 INT8_FILE = "text_encoder.int8.onnx"
 OPSET = 17
 INPUTS = ["input_ids", "attention_mask"]

@@ -17,9 +17,9 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from motionscribe.paths import REPO_ROOT
 from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, SentenceEncoder
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
 GOLDEN_DIR = REPO_ROOT / "tests" / "fixtures" / "text"
 GOLDEN_JSON = "golden.json"
 GOLDEN_BIN = "golden_embeddings.bin"
