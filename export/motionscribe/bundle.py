@@ -133,23 +133,25 @@ def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionV
         ckpt = load_checkpoint(path)
         tokenizer = tokenizers[item["tokenizer"]]
         tokenizer_sha = tokenizer_shas[item["tokenizer"]]
-        if item["kind"] not in ("autoregressive", "masked"):
+        if item["kind"] == "autoregressive":
+            model = _module(ckpt, ARConfig, ARTransformer)
+            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
+            entries.append(bundle_parts.export_autoregressive(out_dir, item["id"], item["title"], item["tokenizer"],
+                                                              model, item.get("defaults", {})))
+        elif item["kind"] == "masked":
+            model = _module(ckpt, MaskedConfig, MaskedTransformer)
+            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
+            length = None
+            if length_path is not None:
+                length_ckpt = load_checkpoint(length_path)
+                length = _module(length_ckpt, LengthConfig, LengthEstimator)
+                if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
+                    raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
+                notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
+            entries.append(bundle_parts.export_masked(out_dir, item["id"], item["title"], item["tokenizer"], model,
+                                                      length, item.get("defaults", {})))
+        else:
             raise BundleError(f"generator {item['id']}: unknown kind {item['kind']!r}")
-        config_class, model_class = ((ARConfig, ARTransformer) if item["kind"] == "autoregressive"
-                                     else (MaskedConfig, MaskedTransformer))
-        model = _module(ckpt, config_class, model_class)
-        _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
-        length = None
-        if length_path is not None:
-            length_ckpt = load_checkpoint(length_path)
-            length = _module(length_ckpt, LengthConfig, LengthEstimator)
-            if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
-                raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
-            notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
-        export = (bundle_parts.export_autoregressive if item["kind"] == "autoregressive"
-                  else bundle_parts.export_masked)
-        entries.append(export(out_dir, item["id"], item["title"], item["tokenizer"], model, length,
-                              item.get("defaults", {})))
         notes.append(_describe(f"generator {item['id']}", ckpt))
     return entries, notes
 
