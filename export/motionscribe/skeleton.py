@@ -10,13 +10,11 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from .paths import CONTRACTS_DIR
 
 NUM_JOINTS = 18
 NUM_LIMBS = 17
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-CONTRACTS_DIR = REPO_ROOT / "contracts"
 # MOTIONSCRIBE_SKELETON lets a packaged install point at a copy of the contract.
 DEFAULT_SKELETON_PATH = Path(os.environ.get("MOTIONSCRIBE_SKELETON", CONTRACTS_DIR / "coco18.json"))
 
@@ -64,19 +62,3 @@ LIMBS = SKELETON.limbs
 COLORS = SKELETON.colors
 MIRROR = SKELETON.mirror
 
-
-def mirror_motion(motion, centre_x: float = 0.0, mirror: tuple[int, ...] = MIRROR):
-    """Mirror a [..., 18, 2] motion left-right: joints swap places via `mirror`, x reflects about `centre_x`.
-
-    Works on numpy arrays and torch tensors (returns the same kind).
-    """
-    if motion.shape[-2:] != (NUM_JOINTS, 2):
-        raise ValueError(f"expected [..., {NUM_JOINTS}, 2], got {tuple(motion.shape)}")
-    index = list(mirror)
-    swapped = motion[..., index, :]
-    if isinstance(swapped, np.ndarray):
-        out = swapped.copy()
-    else:
-        out = swapped.clone()
-    out[..., 0] = 2.0 * centre_x - out[..., 0]
-    return out

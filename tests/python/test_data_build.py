@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from motionscribe.data.build import DEFAULT_CONFIG, build
-from motionscribe.data.coco import coco18
 from motionscribe.data.dataset import MotionDataset, load_split
 from motionscribe.data.render import gif, sheet
+from motionscribe.skeleton import COLORS, JOINTS
 from test_data_helpers import RIG_NAMES, humanoid_bvh, swing, walking_root
 
 BANDAI = {k: v for k, v in RIG_NAMES["bandai"].items()}
-J = coco18().index
+J = JOINTS.index
 CONTENTS = ["walk", "wave-right-hand", "raise-up-left-hand"]
 STYLES = ["normal", "happy"]
 
@@ -143,7 +143,7 @@ def test_render_and_web_export(built, tmp_path):
                   "title": ds.meta(i)["content"]} for i in picks], 6)
     assert img.size[0] > 600 and img.size[1] > 3 * 150
     arr = np.asarray(img)
-    assert (arr == coco18().colors[2]).all(-1).any()  # a right arm limb drawn in its OpenPose colour
+    assert (arr == COLORS[2]).all(-1).any()  # a right arm limb drawn in its OpenPose colour
     gif(ds.motion(picks[0]), ds.visible(picks[0]), tmp_path / "a.gif")
     assert (tmp_path / "a.gif").stat().st_size > 1000
     from motionscribe.data.webclips import main as web_main

@@ -4,13 +4,13 @@ import pytest
 
 from motionscribe.data import checks
 from motionscribe.data.bvh import bvh_to_coco3d, parse_bvh
-from motionscribe.data.coco import coco18
 from motionscribe.data.mirror import mirror_motion
 from motionscribe.data.pipeline import convert_bvh_text
 from motionscribe.data.project import project
+from motionscribe.skeleton import JOINTS
 from test_data_helpers import RIG_NAMES, humanoid_bvh, swing, walking_root
 
-J = coco18().index
+J = JOINTS.index
 CHECKS = {"bone_rel_tol": 0.02, "max_frozen_run": 10, "min_frames": 8}
 
 

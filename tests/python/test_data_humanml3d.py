@@ -1,12 +1,12 @@
 """HumanML3D import on arrays the test makes: SMPL-22 mapping, camera, captions with time ranges, splits."""
 import numpy as np
 
-from motionscribe.data.coco import coco18
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.humanml3d import build_humanml3d, convert_joints, parse_texts, segments
+from motionscribe.skeleton import JOINTS
 from test_data_helpers import smpl22_walk
 
-J = coco18().index
+J = JOINTS.index
 
 
 def test_parse_texts_and_segments():

@@ -4,10 +4,10 @@ import pytest
 
 from motionscribe.data.captions import clip_captions, load_bank
 from motionscribe.data.checks import mirrors
-from motionscribe.data.coco import coco18
 from motionscribe.data.mirror import mirror_label, mirror_motion, mirror_text, mirror_visibility
+from motionscribe.skeleton import JOINTS
 
-J = coco18().index
+J = JOINTS.index
 
 
 def test_mirror_motion_swaps_sides_and_negates_x():

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from motionscribe.data.bvh import bvh_to_coco3d, parse_bvh
-from motionscribe.data.coco import coco18
 from motionscribe.data.project import project, resample
+from motionscribe.skeleton import JOINTS
 from test_data_helpers import humanoid_bvh, walking_root
 
-J = coco18().index
+J = JOINTS.index
 
 
 def c3_of(T=30, heading=0.0, root=None, rotations=None):

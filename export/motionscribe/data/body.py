@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .coco import coco18
+from ..skeleton import JOINTS
 
 _UP_TO_Y = {  # rotation taking a rig's up axis to +Y, keeping a right-handed frame
     "+y": np.eye(3),
@@ -25,7 +25,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _j(name: str) -> int:
-    return coco18().index(name)
+    return JOINTS.index(name)
 
 
 def body_frame(joints: np.ndarray) -> np.ndarray:

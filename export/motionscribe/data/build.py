@@ -14,13 +14,13 @@ from functools import partial
 from multiprocessing import Pool
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
+from ..paths import CONFIG_DIR, REPO_ROOT
+from ..skeleton import JOINTS
 from .captions import clip_captions
 from .card import write_card
 from .checks import mirrors
-from .coco import coco18
 from .mirror import mirror_motion
 from .pipeline import convert_bvh_text
 from .rigmap import builtin_rig_maps, load_rig_map
@@ -28,9 +28,7 @@ from .source import dataset_of, iter_source, parse_name
 from .splits import assign_splits, pair_splits
 from .store import paired_entries, write_dataset
 
-EXPORT_DIR = Path(__file__).resolve().parents[2]
-REPO_DIR = EXPORT_DIR.parent
-DEFAULT_CONFIG = EXPORT_DIR / "configs" / "data_bandai.json"
+DEFAULT_CONFIG = CONFIG_DIR / "data_bandai.json"
 
 
 def _work(item: tuple[str, str], cfg: dict, rig_map_paths: list[str]) -> dict:
@@ -151,7 +149,7 @@ def build(source: str, out: str, cfg: dict, workers: int = 2, limit: int | None 
     meta = {
         "name": cfg["name"],
         "fps": cfg["fps"],
-        "joints": list(coco18().joints),
+        "joints": list(JOINTS),
         "normalisation": {
             "origin": "mid-hip of the clip's first frame",
             "unit": "body height: leg (hip-knee-ankle) + mid-hip-to-neck + neck-to-head joint, medians over the clip",
@@ -189,7 +187,7 @@ def main(argv=None) -> None:
     t0 = time.time()
     index = build(args.source, args.out, cfg, args.workers, args.limit, args.rig_map)
     if args.limit is None and cfg.get("card_copy"):  # the committed copy describes full builds only
-        dest = REPO_DIR / cfg["card_copy"]
+        dest = REPO_ROOT / cfg["card_copy"]
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(Path(args.out) / "CARD.md", dest)
     n_src = len({c["source_id"] for c in index["clips"]})

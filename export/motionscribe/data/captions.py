@@ -13,7 +13,9 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-BANK_PATH = Path(__file__).resolve().parents[2] / "configs" / "data_captions.json"
+from ..paths import CONFIG_DIR
+
+BANK_PATH = CONFIG_DIR / "data_captions.json"
 _ADJ_NOUNS = ["person", "person", "figure", "character", "individual"]
 _SLOT = re.compile(r"\{(\w+)\}")
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .coco import coco18
+from ..skeleton import JOINTS
 from .mirror import mirror_motion
 
 
@@ -12,7 +12,7 @@ class CheckError(ValueError):
 
 
 def _j(name: str) -> int:
-    return coco18().index(name)
+    return JOINTS.index(name)
 
 
 def bone_lengths_constant(world_pos: np.ndarray, parents: np.ndarray, rel_tol: float = 0.02, names=None) -> list[str]:

@@ -5,8 +5,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..skeleton import JOINTS
 from .body import body_frame, body_height, up_to_y
-from .coco import BODY_JOINTS, FACE_JOINTS, coco18
+from .coco import BODY_JOINTS, FACE_JOINTS
 from .face import face_frame_from_positions, face_frame_from_rotation, face_points
 from .rigmap import RigMap
 
@@ -32,20 +33,19 @@ def from_world(
     a = up_to_y(rig.up)
     pos = world_pos @ a.T
     T = pos.shape[0]
-    names = coco18().joints
-    joints = np.zeros((T, len(names), 3))
+    joints = np.zeros((T, len(JOINTS), 3))
     for name in BODY_JOINTS:
-        joints[:, names.index(name)] = pos[:, found[name]]
+        joints[:, JOINTS.index(name)] = pos[:, found[name]]
     head = pos[:, found["head"]]
     torso = body_frame(joints)
     height = body_height(joints, head)
     if world_rot is not None:
         frame = face_frame_from_rotation(a @ world_rot[:, found["head"]], torso)
     else:
-        frame = face_frame_from_positions(joints[:, names.index("neck")], head, torso)
+        frame = face_frame_from_positions(joints[:, JOINTS.index("neck")], head, torso)
     placed = face_points(head, frame, height, rig.face_offsets)
     for name in FACE_JOINTS:
-        joints[:, names.index(name)] = pos[:, found[name]] if name in found else placed[name]
+        joints[:, JOINTS.index(name)] = pos[:, found[name]] if name in found else placed[name]
     toes = np.stack([pos[:, found["right_toe"]], pos[:, found["left_toe"]]], 1) \
         if "right_toe" in found and "left_toe" in found else None
     return Coco3D(joints=joints, face_frame=frame, height=height, fps=fps, rig=rig.name, toes=toes)

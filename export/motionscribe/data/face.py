@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import json
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
+from ..paths import CONFIG_DIR
 from .coco import FACE_JOINTS
 
-FACE_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "data_face.json"
+FACE_CONFIG = CONFIG_DIR / "data_face.json"
 
 
 @lru_cache(maxsize=1)

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from ..skeleton import JOINTS
 from .checks import bone_lengths_constant, clip_2d_checks, feet_point_forward
-from .coco import coco18
 from .convert import from_world
 from .mirror import mirror_motion
 from .project import project
@@ -126,7 +126,7 @@ def build_humanml3d(root: str | Path, out: str | Path, split_fractions=None, see
     meta = {
         "name": "HumanML3D, COCO-18 2D",
         "fps": FPS,
-        "joints": list(coco18().joints),
+        "joints": list(JOINTS),
         "normalisation": {"origin": "mid-hip of the clip's first frame", "unit": "body height (see docs/dataset.md)",
                           "x": "image right", "y": "image down",
                           "camera": "orthographic, facing the subject's front in the first frame"},

@@ -5,7 +5,7 @@ import re
 
 import numpy as np
 
-from .coco import coco18
+from ..skeleton import MIRROR
 
 _SWAPS = {
     "left": "right", "right": "left",
@@ -24,13 +24,13 @@ _WORD = re.compile(
 def mirror_motion(motion: np.ndarray) -> np.ndarray:
     """Mirror [..., 18, 2] motion about x = 0: joints swap sides through the coco18 mirror map, x negates.
     The build puts x = 0 at the first frame's mid-hip, so a mirrored clip starts in the same place."""
-    out = motion[..., coco18().mirror, :].copy()
+    out = motion[..., list(MIRROR), :]
     out[..., 0] = -out[..., 0]
     return out
 
 
 def mirror_visibility(visible: np.ndarray) -> np.ndarray:
-    return visible[..., coco18().mirror].copy()
+    return visible[..., list(MIRROR)]
 
 
 def _swap(m: re.Match) -> str:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..skeleton import JOINTS
 from .body import initial_front
-from .coco import FACE_JOINTS, coco18
 from .convert import Coco3D
 from .face import face_visibility
 
@@ -59,11 +59,10 @@ def project(c3: Coco3D, fps_out: float = 20.0, yaw_deg: float = 0.0) -> Motion2D
     frame = resample(c3.face_frame, c3.fps, fps_out)
     frame = frame / np.maximum(np.linalg.norm(frame, axis=-2, keepdims=True), 1e-9)
     to_cam, ix, iy = camera_axes(initial_front(c3.joints), yaw_deg)
-    names = coco18().joints
-    mid_hip0 = 0.5 * (joints[0, names.index("right_hip")] + joints[0, names.index("left_hip")])
+    mid_hip0 = 0.5 * (joints[0, JOINTS.index("right_hip")] + joints[0, JOINTS.index("left_hip")])
     rel = (joints - mid_hip0) / c3.height
     motion = np.stack([rel @ ix, rel @ iy], axis=-1).astype(np.float32)
     visible = np.ones(motion.shape[:2], dtype=np.uint8)
     for name, vis in face_visibility(frame, to_cam).items():
-        visible[:, names.index(name)] = vis
+        visible[:, JOINTS.index(name)] = vis
     return Motion2D(motion=motion, visible=visible, fps=fps_out, yaw_deg=yaw_deg)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from .coco import coco18
+from ..skeleton import COLORS, LIMBS
 
 BG = (16, 16, 20)
 TEXT = (230, 230, 230)
@@ -31,16 +31,15 @@ def _font(size: int):
 def draw_pose(draw: ImageDraw.ImageDraw, pose: np.ndarray, to_px, visible: np.ndarray | None = None,
               width: int = 3, radius: int = 3) -> None:
     """Draw one [18, 2] pose; ``to_px`` maps motion units [N, 2] to pixels."""
-    spec = coco18()
     px = to_px(pose)
     vis = np.ones(18, bool) if visible is None else visible.astype(bool)
-    for i, (a, b) in enumerate(spec.limbs):
+    for i, (a, b) in enumerate(LIMBS):
         if vis[a] and vis[b]:
-            draw.line([tuple(px[a]), tuple(px[b])], fill=tuple(spec.colors[i]), width=width)
+            draw.line([tuple(px[a]), tuple(px[b])], fill=COLORS[i], width=width)
     for j in range(18):
         if vis[j]:
             x, y = px[j]
-            draw.ellipse([x - radius, y - radius, x + radius, y + radius], fill=tuple(spec.colors[j]))
+            draw.ellipse([x - radius, y - radius, x + radius, y + radius], fill=COLORS[j])
 
 
 def strip(motion: np.ndarray, visible: np.ndarray | None, n_frames: int = 8, cell: tuple[int, int] = (110, 150),
