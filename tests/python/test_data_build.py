@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from motionscribe.data.build import DEFAULT_CONFIG, build
-from motionscribe.data.dataset import MotionDataset, load_split
+from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.render import gif, sheet
 from motionscribe.skeleton import COLORS, JOINTS
 from test_data_helpers import RIG_NAMES, humanoid_bvh, swing, walking_root
@@ -92,7 +92,7 @@ def test_archive_gives_the_same_dataset(built, tmp_path):
 
 def test_loader_api(built):
     root, _ = built
-    ds = load_split(root / "out")
+    ds = MotionDataset(root / "out")
     assert len(ds) == 48
     i = ds.index_of("dataset-2_wave-right-hand_normal_001")
     j = ds.index_of("dataset-2_wave-right-hand_normal_001_M")

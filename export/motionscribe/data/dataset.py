@@ -1,6 +1,6 @@
 """Loader for a built dataset (see store.py for the format), as the training code uses it.
 
-    ds = load_split("../data/bandai", "train")
+    ds = MotionDataset("../data/bandai", "train")
     m = ds.motion(0)                 # float32 [T, 18, 2], mirrored already if ds.is_mirror(0)
     ds.captions(0), ds.labels(0)     # list[str], (content, style)
     x, caps, idx = ds.random_windows(rng, batch=32, length=64)   # float32 [32, 64, 18, 2]
@@ -106,8 +106,3 @@ class MotionDataset:
             if c["mirror"] == mirror and c.get("yaw", 0) == 0:
                 picked.setdefault(c["content"], i)
         return [picked[k] for k in sorted(picked)]
-
-
-def load_split(root: str | Path, split: str | None = None, mirrors: bool = True) -> MotionDataset:
-    """The items of one split (``train``, ``val``, ``test``; None for all)."""
-    return MotionDataset(root, split=split, mirrors=mirrors)
