@@ -40,7 +40,8 @@ def import_graph() -> dict[str, set[str]]:
                 base = ".".join(package[: len(package) - node.level + 1] + [node.module or ""]).strip(".") \
                     if node.level else node.module
                 # `from pkg import sub` imports the submodule; `from mod import name` only the module
-                targets |= {known(f"{base}.{a.name}") if f"{base}.{a.name}" in mods else known(base) for a in node.names}
+                for alias in node.names:
+                    targets.add(known(f"{base}.{alias.name}") if f"{base}.{alias.name}" in mods else known(base))
         # importing a.b.c runs a/__init__ and a/b/__init__ too (the importer's own packages are already running)
         own = {".".join(name.split(".")[:k]) for k in range(1, name.count(".") + 2)}
         for target in [t for t in targets if t]:
