@@ -1,5 +1,6 @@
 """Attention pieces shared by the generators: multi-head attention written out (so the KV-cache step and
-the ONNX graphs are plain MatMul/Softmax), the text memory with its always-attended null slot, and the MLP."""
+the ONNX graphs are plain MatMul/Softmax), the text memory with its always-attended null slot, the MLP, the
+parts of a text-conditioned block and the generators' weight init."""
 from __future__ import annotations
 
 import math
@@ -72,6 +73,30 @@ class MLP(nn.Module):
 
     def forward(self, x):
         return self.dropout(self.proj(F.gelu(self.fc(x))))
+
+
+class TextConditionedBlock(nn.Module):
+    """A pre-LN block's parts: self-attention, cross-attention to the text memory and an MLP, each behind its
+    LayerNorm. Subclasses give forward, which says what the self-attention runs along.
+
+    cfg: a model config with d_model, heads, mlp_ratio and dropout."""
+
+    def __init__(self, cfg):
+        super().__init__()
+        self.ln_self = nn.LayerNorm(cfg.d_model)
+        self.self_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
+        self.ln_cross = nn.LayerNorm(cfg.d_model)
+        self.cross_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
+        self.ln_mlp = nn.LayerNorm(cfg.d_model)
+        self.mlp = MLP(cfg.d_model, cfg.mlp_ratio, cfg.dropout)
+
+
+def init_weights(module: nn.Module) -> None:
+    """GPT-style init, for model.apply: N(0, 0.02) Linear and Embedding weights, zero Linear biases."""
+    if isinstance(module, (nn.Linear, nn.Embedding)):
+        nn.init.normal_(module.weight, 0.0, 0.02)
+    if isinstance(module, nn.Linear) and module.bias is not None:
+        nn.init.zeros_(module.bias)
 
 
 def drop_text(text_mask: torch.Tensor, probability: float, generator: torch.Generator | None = None):

@@ -15,7 +15,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ..attention import MLP, MultiHeadAttention, TextMemory, attend
+from ..attention import TextConditionedBlock, TextMemory, attend, init_weights
 from ..config import JsonConfig
 
 
@@ -41,15 +41,8 @@ class ARConfig(JsonConfig):
         return {"end": k, "begin": k + 1, "pad": k + 2}
 
 
-class Block(nn.Module):
-    def __init__(self, cfg: ARConfig):
-        super().__init__()
-        self.ln_self = nn.LayerNorm(cfg.d_model)
-        self.self_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
-        self.ln_cross = nn.LayerNorm(cfg.d_model)
-        self.cross_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
-        self.ln_mlp = nn.LayerNorm(cfg.d_model)
-        self.mlp = MLP(cfg.d_model, cfg.mlp_ratio, cfg.dropout)
+class Block(TextConditionedBlock):
+    """Causal self-attention over the token sequence."""
 
     def forward(self, x, causal, memory, memory_allowed):
         h = self.ln_self(x)
@@ -69,14 +62,7 @@ class ARTransformer(nn.Module):
         self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.layers))
         self.ln_out = nn.LayerNorm(cfg.d_model)
         self.head = nn.Linear(cfg.d_model, cfg.vocab_size)
-        self.apply(self._init)
-
-    @staticmethod
-    def _init(module):
-        if isinstance(module, (nn.Linear, nn.Embedding)):
-            nn.init.normal_(module.weight, 0.0, 0.02)
-        if isinstance(module, nn.Linear) and module.bias is not None:
-            nn.init.zeros_(module.bias)
+        self.apply(init_weights)
 
     def forward(self, tokens, text_states, text_mask, targets=None) -> dict:
         """tokens [B, S] (S <= max_tokens + 1) -> logits [B, S, V]; with targets [B, S] also loss/accuracy

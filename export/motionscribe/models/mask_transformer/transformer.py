@@ -20,7 +20,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ..attention import MLP, MultiHeadAttention, TextMemory
+from ..attention import TextConditionedBlock, TextMemory, init_weights
 from ..config import JsonConfig
 
 
@@ -50,18 +50,12 @@ def sentence_embedding(text_states: torch.Tensor, text_mask: torch.Tensor) -> to
     return pooled / pooled.norm(dim=-1, keepdim=True).clamp_min(1e-6)
 
 
-class AxisBlock(nn.Module):
+class AxisBlock(TextConditionedBlock):
     """Self-attention along one axis of the [B, N, C, d] grid, then text cross-attention and an MLP."""
 
     def __init__(self, cfg: MaskedConfig, axis: str):
-        super().__init__()
+        super().__init__(cfg)
         self.axis = axis
-        self.ln_self = nn.LayerNorm(cfg.d_model)
-        self.self_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
-        self.ln_cross = nn.LayerNorm(cfg.d_model)
-        self.cross_attn = MultiHeadAttention(cfg.d_model, cfg.heads, cfg.dropout)
-        self.ln_mlp = nn.LayerNorm(cfg.d_model)
-        self.mlp = MLP(cfg.d_model, cfg.mlp_ratio, cfg.dropout)
 
     def forward(self, x, time_allowed, memory, memory_allowed):
         b, n, c, d = x.shape
@@ -93,14 +87,7 @@ class MaskedTransformer(nn.Module):
                                     for i in range(cfg.layers))
         self.ln_out = nn.LayerNorm(cfg.d_model)
         self.head = nn.Linear(cfg.d_model, cfg.codebook_size)
-        self.apply(self._init)
-
-    @staticmethod
-    def _init(module):
-        if isinstance(module, (nn.Linear, nn.Embedding)):
-            nn.init.normal_(module.weight, 0.0, 0.02)
-        if isinstance(module, nn.Linear) and module.bias is not None:
-            nn.init.zeros_(module.bias)
+        self.apply(init_weights)
 
     def forward(self, tokens, text_states, text_mask, targets=None, loss_mask=None) -> dict:
         """tokens [B, N, C] -> logits [B, N, C, K]; with targets (codes) and loss_mask (bool, positions to
