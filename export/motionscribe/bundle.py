@@ -21,15 +21,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import bundle_parts
-from .eval.protocol import code_version
-from .eval.reconstruction import tokenizer_from_state
+from . import bundle_parts, checkpoints
 from .manifest import BundleError, build_manifest, onnx_roles, sha256_file, validate_bundle, write_manifest
-from .models.ar.transformer import ARConfig, ARTransformer
-from .models.length_estimator import LengthConfig, LengthEstimator
-from .models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 from .models.vq import MotionVQ
 from .paths import EXPORT_DIR, MODELS_DIR
+from .version import code_version
 INDEX_NAME = "index.json"
 NOTICE_NAME = "NOTICE"
 TEXT_ENCODER_JSON = "text_encoder.json"
@@ -44,30 +40,23 @@ class Checkpoint:
     def step(self) -> int | None:
         return self.state.get("step")
 
-    def config(self) -> dict:
-        """The model's config: the saved one without its training schedule ("train") and notes ("_...")."""
-        return {k: v for k, v in self.state["config"].items() if k != "train" and not k.startswith("_")}
+    def build(self, kind: str | tuple[str, ...]) -> torch.nn.Module:
+        """The model it records, which must be of `kind` (checkpoints.build)."""
+        try:
+            return checkpoints.build(self.state, kind, self.path)
+        except checkpoints.CheckpointError as err:
+            raise BundleError(str(err)) from None
 
 
 def resolve(path: str | Path, base: Path = EXPORT_DIR) -> Path:
     return Path(os.path.normpath(base / path))  # absolute paths stay as given; no symlinks followed
 
 
-def find_checkpoint(path: Path, allow_latest: bool) -> Path | None:
-    """`path` when it exists; else, with allow_latest, the run's latest.pt beside it (training not finished)."""
-    if path.is_file():
-        return path
-    latest = path.with_name("latest.pt")
-    if allow_latest and latest.is_file():
-        return latest
-    return None
-
-
 def load_checkpoint(path: Path) -> Checkpoint:
-    state = torch.load(path, map_location="cpu", weights_only=False)
-    if not isinstance(state, dict) or "model" not in state or "config" not in state:
-        raise BundleError(f"{path}: not a training checkpoint ({{'model', 'config', 'step'}})")
-    return Checkpoint(path, state)
+    try:
+        return Checkpoint(path, checkpoints.read(path))
+    except checkpoints.CheckpointError as err:
+        raise BundleError(str(err)) from None
 
 
 def _describe(name: str, ckpt: Checkpoint) -> str:
@@ -80,38 +69,23 @@ def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionV
     """(models, provenance notes, sha256 of each checkpoint file) by tokenizer id."""
     models, notes, digests = {}, [], {}
     for item in config["tokenizers"]:
-        path = find_checkpoint(resolve(item["checkpoint"]), allow_latest)
+        path = checkpoints.find(resolve(item["checkpoint"]), allow_latest=allow_latest)
         if path is None:
             raise BundleError(f"tokenizer {item['id']}: no checkpoint at {item['checkpoint']}"
                               + ("" if allow_latest else " (--allow-latest takes latest.pt)"))
         ckpt = load_checkpoint(path)
-        models[item["id"]] = tokenizer_from_state(ckpt.state)
+        models[item["id"]] = ckpt.build(checkpoints.TOKENIZER)
         digests[item["id"]] = sha256_file(path)
         notes.append(_describe(f"tokenizer {item['id']}", ckpt))
     return models, notes, digests
 
 
-def _module(ckpt: Checkpoint, config_cls, model_cls):
-    model = model_cls(config_cls.from_dict(ckpt.config()))
-    model.load_state_dict(ckpt.state["model"])
-    return model.eval()
-
-
 def _check_generator(item: dict, ckpt: Checkpoint, model, tokenizer: MotionVQ, tokenizer_sha: str,
                      text_hidden: int) -> None:
+    checkpoints.check_pair(tokenizer, ckpt.state, kind=item["kind"], tokenizer_sha256=tokenizer_sha,
+                           generator_name=f"generator {item['id']}", tokenizer_name=f"tokenizer {item['tokenizer']}",
+                           sha_hint="; retrain it over these tokens or name its tokenizer", error=BundleError)
     cfg = model.config
-    trained_on = ckpt.state["config"].get("train", {}).get("inputs", {}).get("tokenizer_sha256")
-    if trained_on and trained_on != tokenizer_sha:
-        # same shapes, other codes: the bundle would decode the generator's tokens into the wrong motions
-        raise BundleError(f"generator {item['id']}: trained on the tokens of another tokenizer checkpoint "
-                          f"(sha256 {trained_on[:12]}...) than tokenizer {item['tokenizer']}'s "
-                          f"({tokenizer_sha[:12]}...); retrain it over these tokens or name its tokenizer")
-    if cfg.codebook_size != tokenizer.config.codebook_size:
-        raise BundleError(f"generator {item['id']}: codebook {cfg.codebook_size} != tokenizer {item['tokenizer']}'s "
-                          f"{tokenizer.config.codebook_size}")
-    if getattr(cfg, "columns", 1) != tokenizer.columns:
-        raise BundleError(f"generator {item['id']}: {getattr(cfg, 'columns', 1)} columns != tokenizer "
-                          f"{item['tokenizer']}'s {tokenizer.columns}")
     if cfg.text_dim != text_hidden:
         raise BundleError(f"generator {item['id']}: text_dim {cfg.text_dim} != the text encoder's {text_hidden}")
 
@@ -123,35 +97,31 @@ def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionV
     for item in config.get("generators", []):
         if item["tokenizer"] not in tokenizers:
             raise BundleError(f"generator {item['id']}: unknown tokenizer {item['tokenizer']!r}")
-        path = find_checkpoint(resolve(item["checkpoint"]), allow_latest)
+        path = checkpoints.find(resolve(item["checkpoint"]), allow_latest=allow_latest)
         length_path = None
         if item.get("length_estimator"):
-            length_path = find_checkpoint(resolve(item["length_estimator"]), allow_latest)
+            length_path = checkpoints.find(resolve(item["length_estimator"]), allow_latest=allow_latest)
         if path is None or (item.get("length_estimator") and length_path is None):
             notes.append(f"generator {item['id']}: left out (no checkpoint yet)")
             continue
         ckpt = load_checkpoint(path)
         tokenizer = tokenizers[item["tokenizer"]]
         tokenizer_sha = tokenizer_shas[item["tokenizer"]]
-        if item["kind"] == "autoregressive":
-            model = _module(ckpt, ARConfig, ARTransformer)
-            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
-            entries.append(bundle_parts.export_autoregressive(out_dir, item["id"], item["title"], item["tokenizer"],
-                                                              model, item.get("defaults", {})))
-        elif item["kind"] == "masked":
-            model = _module(ckpt, MaskedConfig, MaskedTransformer)
-            _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
-            length = None
-            if length_path is not None:
-                length_ckpt = load_checkpoint(length_path)
-                length = _module(length_ckpt, LengthConfig, LengthEstimator)
-                if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
-                    raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
-                notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
-            entries.append(bundle_parts.export_masked(out_dir, item["id"], item["title"], item["tokenizer"], model,
-                                                      length, item.get("defaults", {})))
-        else:
+        if item["kind"] not in ("autoregressive", "masked"):
             raise BundleError(f"generator {item['id']}: unknown kind {item['kind']!r}")
+        model = ckpt.build(item["kind"])
+        _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
+        length = None
+        if length_path is not None:
+            length_ckpt = load_checkpoint(length_path)
+            length = length_ckpt.build(checkpoints.LENGTH)
+            if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
+                raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
+            notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
+        export = (bundle_parts.export_autoregressive if item["kind"] == "autoregressive"
+                  else bundle_parts.export_masked)
+        entries.append(export(out_dir, item["id"], item["title"], item["tokenizer"], model, length,
+                              item.get("defaults", {})))
         notes.append(_describe(f"generator {item['id']}", ckpt))
     return entries, notes
 

@@ -36,16 +36,18 @@ def export_tokenizers(out_dir: Path, vqs: dict[str, MotionVQ]) -> list[dict]:
 
 
 def export_autoregressive(out_dir: Path, gen_id: str, title: str, tokenizer_id: str, model: ARTransformer,
-                          defaults: dict) -> dict:
+                          length: LengthEstimator | None, defaults: dict) -> dict:
     """generator_<id>.onnx (one decoding step with its key/value cache), generator_<id>_text.onnx (the
-    prompt's cross-attention keys/values, once per generation) and their manifest entry."""
+    prompt's cross-attention keys/values, once per generation), the length estimator that sets its
+    auto-duration floor (when given) and their manifest entry."""
     cfg = model.config
     step_file, text_file = onnx_export.export_ar(model, out_dir / f"generator_{gen_id}.onnx",
                                                  out_dir / f"generator_{gen_id}_text.onnx")
-    return {"id": gen_id, "title": title, "kind": "autoregressive", "tokenizer": tokenizer_id,
-            "special_tokens": cfg.special_tokens, "max_tokens": cfg.max_tokens,
-            "parameters": model.parameter_count(), "cache": ARStep(model).cache_info, "onnx": step_file,
-            "text_onnx": text_file, "defaults": defaults}
+    entry = {"id": gen_id, "title": title, "kind": "autoregressive", "tokenizer": tokenizer_id,
+             "special_tokens": cfg.special_tokens, "max_tokens": cfg.max_tokens,
+             "parameters": _parameters(model, length), "cache": ARStep(model).cache_info, "onnx": step_file,
+             "text_onnx": text_file}
+    return {**entry, **_length_estimator(out_dir, gen_id, length), "defaults": defaults}
 
 
 def export_masked(out_dir: Path, gen_id: str, title: str, tokenizer_id: str, model: MaskedTransformer,
@@ -53,17 +55,22 @@ def export_masked(out_dir: Path, gen_id: str, title: str, tokenizer_id: str, mod
     """generator_<id>.onnx, its length estimator generator_<id>_length.onnx (when given) and the entry."""
     cfg = model.config
     onnx_file = onnx_export.export_masked(model, out_dir / f"generator_{gen_id}.onnx")
-    parameters = model.parameter_count()
     entry = {"id": gen_id, "title": title, "kind": "masked", "tokenizer": tokenizer_id,
-             "special_tokens": cfg.special_tokens, "max_tokens": cfg.max_tokens}
-    if length is not None:
-        length_file = onnx_export.export_length_estimator(length, out_dir / f"generator_{gen_id}_length.onnx")
-        parameters += length.parameter_count()
-        entry.update(parameters=parameters, onnx=onnx_file, length_estimator=length_file)
-    else:
-        entry.update(parameters=parameters, onnx=onnx_file)
-    entry["defaults"] = defaults
-    return entry
+             "special_tokens": cfg.special_tokens, "max_tokens": cfg.max_tokens,
+             "parameters": _parameters(model, length), "onnx": onnx_file}
+    return {**entry, **_length_estimator(out_dir, gen_id, length), "defaults": defaults}
+
+
+def _parameters(model, length: LengthEstimator | None) -> int:
+    """A generator's parameters, its length estimator's included."""
+    return model.parameter_count() + (0 if length is None else length.parameter_count())
+
+
+def _length_estimator(out_dir: Path, gen_id: str, length: LengthEstimator | None) -> dict:
+    """The manifest key of a generator's length estimator (generator_<id>_length.onnx), when it has one."""
+    if length is None:
+        return {}
+    return {"length_estimator": onnx_export.export_length_estimator(length, out_dir / f"generator_{gen_id}_length.onnx")}
 
 
 def motion_block(fps: float, max_frames: int, min_frames: int, origin: str, unit: str, y_axis: str = "down",

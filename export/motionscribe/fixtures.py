@@ -86,8 +86,8 @@ def build_fixture_bundle(out_dir: str | Path = DEFAULT_OUT, seed: int = 0, golde
     length = LengthEstimator(LengthConfig.load(config_path("length_estimator_tiny"))).eval()
     generators = [
         bundle_parts.export_autoregressive(
-            out_dir, "ar_conv2d", "Fixture autoregressive (conv2d tokens)", "conv2d", ar,
-            {"temperature": 1.0, "top_k": 0, "top_p": 0.95, "guidance_scale": 2.0}),
+            out_dir, "ar_conv2d", "Fixture autoregressive (conv2d tokens)", "conv2d", ar, length,
+            {"temperature": 1.0, "top_k": 0, "top_p": 0.95, "guidance_scale": 2.0, "min_length_quantile": 0.05}),
         bundle_parts.export_masked(
             out_dir, "masked_joint2d", "Fixture masked (joint2d tokens, 6 columns)", "joint2d", masked, length,
             {"temperature": 1.0, "top_k": 0, "top_p": 1.0, "guidance_scale": 2.0, "steps": 10}),

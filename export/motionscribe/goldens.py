@@ -89,7 +89,7 @@ def _draw_cases(rand: np.random.Generator) -> list[dict]:
     ]
 
 
-def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias):
+def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias, min_tokens=1):
     rows = 2 if settings.guidance_scale != 1 else 1
     table = rand.normal(0, 1.0, (max_tokens, rows, K + 3)).astype(np.float32)
     table[:, :, K] += np.float32(end_bias)  # makes auto-duration cases stop early
@@ -99,9 +99,11 @@ def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias):
         calls.append([token, step])
         return table[step]
 
-    codes = sampling.generate_autoregressive(step_fn, codebook_size=K, max_tokens=max_tokens, seed=seed,
-                                             settings=settings, n_tokens=n_tokens)
-    return {"name": name, "codebook_size": K, "max_tokens": max_tokens, "n_tokens": n_tokens, "seed": seed,
+    special = {"end": K, "begin": K + 1, "pad": K + 2}
+    codes = sampling.generate_autoregressive(step_fn, special_tokens=special, max_tokens=max_tokens, seed=seed,
+                                             settings=settings, n_tokens=n_tokens, min_tokens=min_tokens)
+    return {"name": name, "codebook_size": K, "special_tokens": special, "max_tokens": max_tokens,
+            "n_tokens": n_tokens, "min_tokens": min_tokens, "seed": seed,
             "settings": _settings_json(settings), "logits": tensor_json(table),
             "calls": calls, "codes": codes}
 
@@ -122,9 +124,10 @@ def _masked_case(rand, name, N, C, K, seed, settings, inpaint):
         return table[len(calls) - 1]
 
     trace = []
-    tokens = sampling.generate_masked(model_fn, n_tokens=N, columns=C, codebook_size=K, seed=seed,
-                                      settings=settings, kept=kept, editable=editable, trace=trace)
-    return {"name": name, "n_tokens": N, "columns": C, "codebook_size": K, "seed": seed,
+    special = {"mask": K, "pad": K + 1}
+    tokens = sampling.generate_masked(model_fn, n_tokens=N, columns=C, codebook_size=K, special_tokens=special,
+                                      seed=seed, settings=settings, kept=kept, editable=editable, trace=trace)
+    return {"name": name, "n_tokens": N, "columns": C, "codebook_size": K, "special_tokens": special, "seed": seed,
             "settings": _settings_json(settings, masked=True),
             "kept": None if kept is None else kept.tolist(),
             "editable": None if editable is None else editable.tolist(),
@@ -162,8 +165,20 @@ def build_sampling_goldens() -> dict:
         _masked_case(rand, "inpaint", 7, 3, 8, 24, S(steps=4, guidance_scale=2.0), True),
         _masked_case(rand, "one_step", 3, 2, 5, 25, S(steps=1), False),
     ]
+    # cases added later draw their tables after the older ones, so those stay as they were
+    autoregressive += [
+        _ar_case(rand, "auto_end_banned_before_min_tokens", 6, 10, None, 12, S(), 4.0, min_tokens=4),
+        _ar_case(rand, "auto_t0_min_tokens", 6, 10, None, 13, S(temperature=0), 6.0, min_tokens=3),
+    ]
+    length_floors = []
+    for i, (quantile, scale) in enumerate(((0.05, 1.0), (0.5, 2.0), (0.0, 1.0), (1.0, 1.0), (0.3, 0.0))):
+        logits = _f32(rand.normal(0, scale, 12))
+        length_floors.append({"length_logits": logits, "quantile": quantile, "max_tokens": 10,
+                              "min_tokens": sampling.min_auto_tokens(logits, quantile, 10),
+                              "auto_length": sampling.auto_length(logits, 10)})
     return {"format": FORMAT_VERSION, "spec": "contracts/README.md#sampling", "prng": prng, "draws": draws,
-            "masked_schedules": schedules, "autoregressive": autoregressive, "masked": masked}
+            "masked_schedules": schedules, "length_floors": length_floors, "autoregressive": autoregressive,
+            "masked": masked}
 
 
 # --- fixture_bundle.json --------------------------------------------------------------------------------
@@ -190,20 +205,27 @@ def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str,
     tok = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])
     settings = SamplerSettings.from_defaults(gen["defaults"], **overrides)
     guided = settings.guidance_scale != 1
-    states, mask = text
+    states, mask, sentence = text
+    min_tokens = 1
     if gen["kind"] == "autoregressive":
         step_fn = step_functions.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], sessions[gen["text_onnx"]["file"]],
                                                  states, mask, gen["cache"], guided)
-        tokens = sampling.generate_autoregressive(step_fn, codebook_size=tok["codebook_size"],
+        if n_tokens is None and "length_estimator" in gen:
+            (length_logits,) = sessions[gen["length_estimator"]["file"]].run(None, {"sentence_embedding": sentence})
+            min_tokens = sampling.min_auto_tokens(length_logits[0], settings.min_length_quantile, gen["max_tokens"])
+        tokens = sampling.generate_autoregressive(step_fn, special_tokens=gen["special_tokens"],
                                                   max_tokens=gen["max_tokens"], seed=seed, settings=settings,
-                                                  n_tokens=n_tokens)
+                                                  n_tokens=n_tokens, min_tokens=min_tokens)
     else:
         model_fn = step_functions.OrtMaskedModel(sessions[gen["onnx"]["file"]], states, mask, guided)
         tokens = sampling.generate_masked(model_fn, n_tokens=n_tokens, columns=tok["columns"],
-                                          codebook_size=tok["codebook_size"], seed=seed, settings=settings,
+                                          codebook_size=tok["codebook_size"], special_tokens=gen["special_tokens"],
+                                          seed=seed, settings=settings,
                                           kept=kept, editable=editable).tolist()
     out = {"generator": gen_id, "seed": seed, "settings": _settings_json(settings, gen["kind"] == "masked"),
            "n_tokens": n_tokens, "tokens": tokens}
+    if gen["kind"] == "autoregressive":
+        out["min_tokens"] = min_tokens
     if kept is not None:
         out["kept"] = np.asarray(kept).tolist()
         out["editable"] = np.asarray(editable).tolist()
@@ -263,12 +285,16 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
             ids[0, 1] = gen["special_tokens"]["mask"]
             (logits,) = sess.run(None, {"tokens": ids, "text_states": token_states, "text_mask": attention_mask})
             entry["masked_pass"] = {"tokens": tensor_json(ids), "logits": tensor_json(logits)}
+        if "length_estimator" in gen:
             (length_logits,) = sessions[gen["length_estimator"]["file"]].run(None, {"sentence_embedding": sentence})
+            quantile = gen["defaults"].get("min_length_quantile", 0.0)
             entry["length"] = {"length_logits": tensor_json(length_logits),
-                               "argmax_tokens": int(np.argmax(length_logits[0])) + 1}
+                               "argmax_tokens": sampling.auto_length(length_logits[0], gen["max_tokens"]),
+                               "min_length_quantile": quantile,
+                               "min_tokens": sampling.min_auto_tokens(length_logits[0], quantile, gen["max_tokens"])}
         generator_goldens.append(entry)
 
-    text_inputs = (token_states, attention_mask)
+    text_inputs = (token_states, attention_mask, sentence)
     generations = [_generation(manifest, bundle, sessions, text_inputs, gen["id"], *spec)
                    for gen in manifest["generators"] for spec in GENERATIONS[gen["kind"]]]
     # inpainting: keep each masked generator's first generation, re-generate time steps 3..6 and one extra cell

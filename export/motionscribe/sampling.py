@@ -49,6 +49,7 @@ class SamplerSettings:
     top_p: float = 1.0
     guidance_scale: float = 1.0
     steps: int = 10  # masked decoding only
+    min_length_quantile: float = 0.0  # autoregressive auto duration only (min_auto_tokens)
 
     @classmethod
     def from_defaults(cls, defaults: dict, **overrides) -> "SamplerSettings":
@@ -142,25 +143,47 @@ def draw(cond: Sequence[float], uncond: Sequence[float] | None, settings: Sample
 ARStepFn = Callable[[int, int], np.ndarray]
 
 
-def generate_autoregressive(step_fn: ARStepFn, *, codebook_size: int, max_tokens: int, seed: int,
-                            settings: SamplerSettings, n_tokens: int | None = None,
+def generate_autoregressive(step_fn: ARStepFn, *, special_tokens: dict, max_tokens: int, seed: int,
+                            settings: SamplerSettings, n_tokens: int | None = None, min_tokens: int = 1,
                             rng: Mulberry32 | None = None) -> list[int]:
-    """Codes of one generation: auto duration (n_tokens None) stops at `end`, fixed duration emits n_tokens."""
-    end, begin, pad = codebook_size, codebook_size + 1, codebook_size + 2
+    """Codes of one generation. Fixed duration (n_tokens) emits n_tokens codes; auto duration (n_tokens None)
+    stops at `end`, which is banned before `min_tokens` codes (at least 1: see min_auto_tokens)."""
+    end, begin, pad = special_tokens["end"], special_tokens["begin"], special_tokens["pad"]
     if n_tokens is not None and not 1 <= n_tokens <= max_tokens:
         raise ValueError(f"n_tokens must be in 1..{max_tokens}")
+    floor = n_tokens if n_tokens is not None else max(1, min(int(min_tokens), max_tokens))
     rng = rng or Mulberry32(seed)
     codes: list[int] = []
     token = begin
     for step in range(max_tokens if n_tokens is None else n_tokens):
         rows = np.asarray(step_fn(token, step))
         uncond = rows[1].tolist() if rows.shape[0] > 1 else None
-        banned = [begin, pad] + ([end] if n_tokens is not None else [])
+        banned = [begin, pad] + ([end] if step < floor else [])
         token = draw(rows[0].tolist(), uncond, settings, rng, banned)
         if token == end:
             break
         codes.append(token)
     return codes
+
+
+# --- auto duration ---------------------------------------------------------------------------------------
+
+def auto_length(length_logits: Sequence[float], max_tokens: int) -> int:
+    """The masked generator's auto duration: the length estimator's most likely token count."""
+    return min(argmax([float(v) for v in length_logits]) + 1, max_tokens)
+
+
+def min_auto_tokens(length_logits: Sequence[float] | None, quantile: float, max_tokens: int) -> int:
+    """The autoregressive generator's auto-duration floor: the smallest n whose estimated probability of a
+    length <= n reaches `quantile` (running sum in ascending order); 1 without a length estimator."""
+    if length_logits is None or quantile <= 0:
+        return 1
+    running = 0.0
+    for i, p in enumerate(softmax([float(v) for v in length_logits])):
+        running += p
+        if running >= quantile:
+            return min(i + 1, max_tokens)
+    return min(len(length_logits), max_tokens)
 
 
 # --- masked iterative decoding ---------------------------------------------------------------------------
@@ -174,15 +197,15 @@ def masked_schedule(editable: int, steps: int) -> list[int]:
 MaskedFn = Callable[[np.ndarray], np.ndarray]
 
 
-def generate_masked(model_fn: MaskedFn, *, n_tokens: int, columns: int, codebook_size: int, seed: int,
-                    settings: SamplerSettings, kept: np.ndarray | None = None,
+def generate_masked(model_fn: MaskedFn, *, n_tokens: int, columns: int, codebook_size: int, special_tokens: dict,
+                    seed: int, settings: SamplerSettings, kept: np.ndarray | None = None,
                     editable: np.ndarray | None = None, rng: Mulberry32 | None = None,
                     trace: list | None = None) -> np.ndarray:
     """MoMask-style decoding of an [n_tokens, columns] code map; `kept`/`editable` give inpainting.
 
     `trace`, if given, receives one dict per step: the flat positions masked and the ids drawn there.
     """
-    mask_id = codebook_size
+    mask_id = special_tokens["mask"]
     size = n_tokens * columns
     if editable is None:
         editable_flat = [True] * size

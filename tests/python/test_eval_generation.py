@@ -141,9 +141,9 @@ def test_kv_cache_greedy_equals_the_full_prefix_forward(ws, guidance):
     states, mask, sentence = _text(ws, CAPTIONS)
     n_tokens = [7, 3, 12, 5]
     settings = SamplerSettings(temperature=0, guidance_scale=guidance)
-    g = torch.Generator().manual_seed(0)
-    cached = batched_sampling.ARSampler(model, settings, "text_cached")(states, mask, sentence, n_tokens, g)
-    export = batched_sampling.ARSampler(model, settings, "export")(states, mask, sentence, n_tokens, g)
+    seeds = [0, 1, 2, 3]
+    cached = batched_sampling.ARSampler(model, settings, "text_cached")(states, mask, sentence, n_tokens, seeds)
+    export = batched_sampling.ARSampler(model, settings, "export")(states, mask, sentence, n_tokens, seeds)
     for i, n in enumerate(n_tokens):
         want = _full_prefix_greedy(model, states[i:i + 1, : int(mask[i].sum())], mask[i:i + 1, : int(mask[i].sum())],
                                    n, guidance)
@@ -172,41 +172,24 @@ def test_auto_duration_stops_at_end_and_never_gives_an_empty_motion(ws):
         model.head.bias[end] = 50.0
     states, mask, sentence = _text(ws, CAPTIONS)
     codes = batched_sampling.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
-                                                                        torch.Generator().manual_seed(0))
+                                                                        [0, 1, 2, 3])
     assert [len(c) for c in codes] == [1, 1, 1, 1]
     with torch.no_grad():
         model.head.bias[end] = -50.0
     codes = batched_sampling.ARSampler(model, SamplerSettings(temperature=0))(states, mask, sentence, None,
-                                                                        torch.Generator().manual_seed(0))
+                                                                        [0, 1, 2, 3])
     assert [len(c) for c in codes] == [model.config.max_tokens] * 4
     assert all((c < model.config.codebook_size).all() for c in codes)
 
 
 # --- masked ---
 
-@pytest.mark.parametrize("guidance", [1.0, 3.0])
-def test_batched_masked_greedy_equals_the_contract_decoder(ws, guidance):
-    model = _masked(ws)
-    states, mask, sentence = _text(ws, CAPTIONS)
-    n_tokens = [4, 9, 2, 6]
-    settings = SamplerSettings(temperature=0, guidance_scale=guidance, steps=5)
-    maps = batched_sampling.MaskedSampler(model, settings)(states, mask, sentence, n_tokens, torch.Generator())
-    for i, n in enumerate(n_tokens):
-        real = int(mask[i].sum())
-        fn = step_functions.TorchMaskedModel(model, states[i:i + 1, :real].numpy(), mask[i:i + 1, :real].numpy(),
-                                       guided=guidance != 1)
-        want = sampling.generate_masked(fn, n_tokens=n, columns=model.config.columns,
-                                        codebook_size=model.config.codebook_size, seed=0, settings=settings)
-        np.testing.assert_array_equal(maps[i], want)
-        assert maps[i].shape == (n, model.config.columns)
-
-
-def test_masked_length_estimator_picks_lengths_in_range(ws):
+def test_masked_length_estimator_picks_the_most_likely_lengths(ws):
     model = _masked(ws)
     estimator = checkpoints.load_length_estimator(ws["paths"]["length"])[0]
     states, mask, sentence = _text(ws, CAPTIONS)
-    sampler = batched_sampling.MaskedSampler(model, SamplerSettings(steps=3), estimator, "argmax")
-    maps = sampler(states, mask, sentence, None, torch.Generator().manual_seed(0))
+    sampler = batched_sampling.MaskedSampler(model, SamplerSettings(steps=3), estimator)
+    maps = sampler(states, mask, sentence, None, [0, 1, 2, 3])
     with torch.no_grad():
         want = estimator(torch.from_numpy(sentence))["length_logits"].argmax(-1) + 1
     assert [len(m) for m in maps] == want.tolist()
@@ -218,10 +201,10 @@ def test_guidance_one_equals_unguided_even_with_the_uncond_rows_computed(ws, mon
     states, mask, sentence = _text(ws, CAPTIONS)
     settings = SamplerSettings(temperature=1.0, top_p=0.9, guidance_scale=1.0, steps=4)
     samplers = [batched_sampling.ARSampler(_ar(ws), settings), batched_sampling.MaskedSampler(_masked(ws), settings)]
-    plain = [s(states, mask, sentence, [5, 3, 6, 2], torch.Generator().manual_seed(3)) for s in samplers]
+    plain = [s(states, mask, sentence, [5, 3, 6, 2], [3, 4, 5, 6]) for s in samplers]
     original = batched_sampling.with_uncond
     monkeypatch.setattr(batched_sampling, "with_uncond", lambda s, m, guided: original(s, m, True))
-    doubled = [s(states, mask, sentence, [5, 3, 6, 2], torch.Generator().manual_seed(3)) for s in samplers]
+    doubled = [s(states, mask, sentence, [5, 3, 6, 2], [3, 4, 5, 6]) for s in samplers]
     for a, b in zip(plain, doubled):
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
@@ -244,11 +227,11 @@ def test_top_k_and_top_p_keep_what_the_reference_sampler_keeps():
 def _token_generator(ws, kind, duration="fixed"):
     if kind == "ar":
         sampler = batched_sampling.ARSampler(_ar(ws), SamplerSettings(top_p=0.95, guidance_scale=2.0))
-        tokenizer = generation._load_tokenizer(ws["paths"]["vq_conv2d_tiny"])[0]
+        tokenizer = checkpoints.load_tokenizer(ws["paths"]["vq_conv2d_tiny"])[0]
     else:
         estimator = checkpoints.load_length_estimator(ws["paths"]["length"])[0]
         sampler = batched_sampling.MaskedSampler(_masked(ws), SamplerSettings(guidance_scale=2.0, steps=4), estimator)
-        tokenizer = generation._load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
+        tokenizer = checkpoints.load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
     return generators.TokenGenerator(sampler, tokenizer, ws["text"], 49, batch_size=3, duration=duration)
 
 
@@ -278,7 +261,7 @@ def test_reconstruction_rows_score_the_real_motions_through_the_tokens(ws):
     motion = np.random.default_rng(0).normal(size=(13, 18, 2)).astype(np.float32)
     out = row.transform(motion)
     assert out.shape == motion.shape                     # 13 frames in, 13 out (4 tokens decoded, then cut)
-    tokenizer = generation._load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
+    tokenizer = checkpoints.load_tokenizer(ws["paths"]["vq_joint2d_c6_tiny"])[0]
     padded = np.concatenate([motion, np.repeat(motion[-1:], 3, 0)])
     with torch.no_grad():
         expected = tokenizer.decode(tokenizer.encode(torch.from_numpy(padded[None])))[0].numpy()[:13]
@@ -348,7 +331,8 @@ def test_results_file_records_rows_breakdown_timing_and_paraphrases(results):
     top3 = sum(g["r_precision_top3"]["values"][0] * g["pairs"]["values"][0]
                for g in real["metrics"]["by_group"].values()) / 8
     assert top3 == pytest.approx(real["metrics"]["r_precision_top3"]["values"][0])
-    assert ar["generator"]["sampling"] == {"temperature": 1.0, "top_k": 0, "top_p": 0.95, "guidance_scale": 2.0}
+    assert ar["generator"]["sampling"] == {"temperature": 1.0, "top_k": 0, "top_p": 0.95, "guidance_scale": 2.0,
+                                           "min_length_quantile": 0.0}
     assert ar["timing"]["protocol"]["samples"] == 2 * (8 + 3 * 2) and ar["timing"]["batch_size"] == 3
     assert ar["timing"]["paraphrase"]["samples"] == 2 * 72 and ar["timing"]["threads"] == torch.get_num_threads()
     assert len(ar["paraphrase"]["ranks"]) == 2 and len(ar["paraphrase"]["ranks"][0]) == 72

@@ -71,12 +71,16 @@ def test_autoregressive_fixed_duration_never_ends_early_and_bans_specials():
         row[0, K:] = [20.0, 30.0, 30.0]
         return row
 
-    codes = sampling.generate_autoregressive(step_fn, codebook_size=K, max_tokens=8, seed=1,
+    special = {"end": K, "begin": K + 1, "pad": K + 2}
+    codes = sampling.generate_autoregressive(step_fn, special_tokens=special, max_tokens=8, seed=1,
                                              settings=SamplerSettings(temperature=0), n_tokens=5)
     assert len(codes) == 5 and all(0 <= c < K for c in codes)
-    auto = sampling.generate_autoregressive(step_fn, codebook_size=K, max_tokens=8, seed=1,
+    auto = sampling.generate_autoregressive(step_fn, special_tokens=special, max_tokens=8, seed=1,
                                             settings=SamplerSettings(temperature=0))
-    assert auto == []
+    assert len(auto) == 1                       # auto duration: `end` is banned before the first code
+    floor = sampling.generate_autoregressive(step_fn, special_tokens=special, max_tokens=8, seed=1,
+                                             settings=SamplerSettings(temperature=0), min_tokens=4)
+    assert len(floor) == 4
 
 
 def test_masked_decoding_fills_everything_and_keeps_kept_tokens():
@@ -92,7 +96,8 @@ def test_masked_decoding_fills_everything_and_keeps_kept_tokens():
     editable = np.zeros((N, C), bool)
     editable[2:4] = True
     trace = []
-    out = sampling.generate_masked(model_fn, n_tokens=N, columns=C, codebook_size=K, seed=3,
+    out = sampling.generate_masked(model_fn, n_tokens=N, columns=C, codebook_size=K,
+                                   special_tokens={"mask": K, "pad": K + 1}, seed=3,
                                    settings=SamplerSettings(steps=4), kept=kept, editable=editable, trace=trace)
     assert out.shape == (N, C) and out.max() < K
     np.testing.assert_array_equal(out[~editable], kept[~editable])
@@ -105,5 +110,6 @@ def test_masked_decoding_fills_everything_and_keeps_kept_tokens():
 
 def test_masked_needs_kept_tokens_for_inpainting():
     with pytest.raises(ValueError):
-        sampling.generate_masked(lambda ids: None, n_tokens=2, columns=1, codebook_size=3, seed=0,
+        sampling.generate_masked(lambda ids: None, n_tokens=2, columns=1, codebook_size=3,
+                                 special_tokens={"mask": 3, "pad": 4}, seed=0,
                                  settings=SamplerSettings(), editable=np.array([[True], [False]]))

@@ -19,7 +19,7 @@ interface BundleGolden {
     id: string;
     ar_steps?: { tokens: number[]; logits: Tensor[] };
     masked_pass?: { tokens: Tensor; logits: Tensor };
-    length?: { length_logits: Tensor; argmax_tokens: number };
+    length?: { length_logits: Tensor; argmax_tokens: number; min_length_quantile: number; min_tokens: number };
   }[];
   generations: {
     generator: string; seed: number; settings: Settings; n_tokens: number | null;
@@ -115,9 +115,13 @@ describe.each(BUNDLES)('bundle $id', (bundle) => {
       if (g.length) {
         const length = g.length;
         it(`${g.id}: length estimator`, async () => {
-          const generator = (await engine.generator(g.id)) as MaskedGenerator;
-          expectClose(await generator.lengthLogits(goldenText()), length.length_logits, `${g.id} length_logits`);
-          expect(await generator.estimateLength(goldenText())).toBe(length.argmax_tokens);
+          const generator = await engine.generator(g.id);
+          if (generator.kind === 'masked') {
+            expectClose(await generator.lengthLogits(goldenText()), length.length_logits, `${g.id} length_logits`);
+            expect(await generator.estimateLength(goldenText())).toBe(length.argmax_tokens);
+          } else {
+            expect(await generator.minAutoTokens(goldenText(), length.min_length_quantile)).toBe(length.min_tokens);
+          }
         });
       }
     }

@@ -2,7 +2,7 @@
 import { readFileSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import {
-  draw, maskedCount, mulberry32, sampleAutoregressive, sampleMasked, type SamplingOptions,
+  autoLength, draw, maskedCount, minAutoTokens, mulberry32, sampleAutoregressive, sampleMasked, type SamplingOptions,
 } from '../../web/engine/sampling';
 
 interface Settings { temperature: number; top_k: number; top_p: number; guidance_scale: number; steps?: number }
@@ -12,11 +12,14 @@ interface Golden {
   draws: { name: string; seed: number; cond: number[]; uncond: number[] | null; settings: Settings; banned: number[]; ids: number[] }[];
   masked_schedules: { editable: number; steps: number; masked: number[] }[];
   autoregressive: {
-    name: string; codebook_size: number; max_tokens: number; n_tokens: number | null; seed: number;
+    name: string; codebook_size: number; special_tokens: { end: number; begin: number; pad: number };
+    max_tokens: number; n_tokens: number | null; min_tokens: number; seed: number;
     settings: Settings; logits: Tensor; calls: [number, number][]; codes: number[];
   }[];
+  length_floors: { length_logits: number[]; quantile: number; max_tokens: number; min_tokens: number; auto_length: number }[];
   masked: {
-    name: string; n_tokens: number; columns: number; codebook_size: number; seed: number; settings: Settings;
+    name: string; n_tokens: number; columns: number; codebook_size: number; special_tokens: { mask: number; pad: number };
+    seed: number; settings: Settings;
     kept: number[][] | null; editable: boolean[][] | null; logits: Tensor; model_inputs: number[][][];
     trace: { masked: number[]; drawn: number[] }[]; tokens: number[][];
   }[];
@@ -60,13 +63,22 @@ describe('masked schedule', () => {
   });
 });
 
+describe('auto duration from the length estimator', () => {
+  it.each(golden.length_floors.map((f, i) => [i, f] as const))('case %i', (_i, f) => {
+    expect(minAutoTokens(f.length_logits, f.quantile, f.max_tokens)).toBe(f.min_tokens);
+    expect(autoLength(f.length_logits, f.max_tokens)).toBe(f.auto_length);
+  });
+  it('has no floor without a length estimator', () => {
+    expect(minAutoTokens(null, 0.5, 49)).toBe(1);
+  });
+});
+
 describe('autoregressive loop', () => {
   it.each(golden.autoregressive.map((g) => [g.name, g] as const))('%s', async (_name, g) => {
-    const K = g.codebook_size;
     const guided = g.logits.shape[1] === 2;
     const calls: [number, number][] = [];
     const codes = await sampleAutoregressive(
-      { end: K, begin: K + 1, pad: K + 2, maxTokens: g.max_tokens, fixedLength: g.n_tokens },
+      { ...g.special_tokens, maxTokens: g.max_tokens, fixedLength: g.n_tokens, minTokens: g.min_tokens },
       options(g.settings),
       mulberry32(g.seed),
       async (token, s) => {
@@ -85,7 +97,7 @@ describe('masked iterative decoding', () => {
     const inputs: number[][][] = [];
     const tokens = await sampleMasked(
       {
-        length: g.n_tokens, columns: g.columns, codebookSize: g.codebook_size, maskId: g.codebook_size,
+        length: g.n_tokens, columns: g.columns, codebookSize: g.codebook_size, maskId: g.special_tokens.mask,
         steps: g.settings.steps!, kept: g.kept ? Int32Array.from(g.kept.flat()) : null,
         editable: g.editable ? Uint8Array.from(g.editable.flat(), Number) : null,
       },

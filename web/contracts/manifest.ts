@@ -16,6 +16,7 @@ export interface TokenizerSpec {
 }
 export interface GeneratorDefaults {
   temperature?: number; top_k?: number; top_p?: number; guidance_scale?: number; steps?: number;
+  min_length_quantile?: number;
 }
 export interface GeneratorSpec {
   id: string; title: string; kind: 'autoregressive' | 'masked'; tokenizer: string;

@@ -6,7 +6,7 @@ import {
   type ReconstructRequest, type ReconstructResult,
 } from './api';
 import { tokenCountForSeconds, tokenTiming } from './duration';
-import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, MASKED_IO, MaskedGenerator, type Generator } from './generators';
+import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
 import { loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
@@ -96,18 +96,19 @@ export class Engine {
       const role = `generator "${spec.id}"`;
       pending = (async (): Promise<Generator> => {
         await this.tokenizer(spec.tokenizer);
+        const lengthEstimator = spec.length_estimator
+          ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO).then((s) => new LengthEstimator(s, spec.id))
+          : Promise.resolve(null);
         if (spec.kind === 'autoregressive') {
-          const [step, text] = await Promise.all([
+          const [step, text, lengths] = await Promise.all([
             this.session(spec.onnx, role, AUTOREGRESSIVE_IO),
             this.session(spec.text_onnx!, `${role} text graph`, AUTOREGRESSIVE_TEXT_IO),
+            lengthEstimator,
           ]);
-          return new AutoregressiveGenerator(spec, tokenizerSpec, step, text);
+          return new AutoregressiveGenerator(spec, tokenizerSpec, step, text, lengths);
         }
-        const [session, lengthEstimator] = await Promise.all([
-          this.session(spec.onnx, role, MASKED_IO),
-          spec.length_estimator ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO) : null,
-        ]);
-        return new MaskedGenerator(spec, tokenizerSpec, session, lengthEstimator);
+        const [session, lengths] = await Promise.all([this.session(spec.onnx, role, MASKED_IO), lengthEstimator]);
+        return new MaskedGenerator(spec, tokenizerSpec, session, lengths);
       })();
       this.generators.set(spec.id, pending);
       pending.catch(() => this.generators.delete(spec.id));
@@ -166,8 +167,8 @@ export class Engine {
     if (generator.kind === 'autoregressive') {
       if (req.inpaint) throw new GenerateRequestError('Inpainting needs a masked generator');
       const length = tokenCount ?? (req.seconds === 'auto' ? null : tokenCountForSeconds(req.seconds, timing));
-      codes = await generator.generate(text, length, opts, rng, trace);
-      if (codes.length === 0) throw new Error('The model ended the motion before its first token; try another seed or a fixed duration');
+      const minTokens = length === null ? await generator.minAutoTokens(text, opts.minLengthQuantile) : 1;
+      codes = await generator.generate(text, length, opts, rng, trace, minTokens);
     } else {
       const C = generator.tokenizer.columns;
       let length: number;

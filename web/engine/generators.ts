@@ -1,7 +1,7 @@
 // The two generator kinds: ONNX plumbing around the seeded loops of sampling.ts.
 import type { GeneratorSpec, TokenizerSpec } from '../contracts/manifest';
 import { finiteFloats, float32Tensor, int64Tensor, type ort } from './session';
-import { argmax, sampleAutoregressive, sampleMasked, type Logits, type Rng, type SamplingOptions } from './sampling';
+import { autoLength, minAutoTokens, sampleAutoregressive, sampleMasked, type Logits, type Rng, type SamplingOptions } from './sampling';
 import type { TextCondition } from './text';
 
 export const AUTOREGRESSIVE_IO = {
@@ -46,6 +46,16 @@ export function writeSlot(cache: Float32Array, slot: Float32Array, s: number, le
   for (let r = 0; r < rows; r++) cache.set(slot.subarray(r * headDim, (r + 1) * headDim), (r * length + s) * headDim);
 }
 
+/** A generator's length estimator: length_logits [max_tokens] for a sentence (index i means i+1 tokens). */
+export class LengthEstimator {
+  constructor(private readonly session: ort.InferenceSession, private readonly generatorId: string) {}
+
+  async logits(text: TextCondition): Promise<Float32Array> {
+    const out = await this.session.run({ sentence_embedding: float32Tensor(text.sentenceEmbedding, [1, text.hidden]) });
+    return finiteFloats(out.length_logits, `generator "${this.generatorId}" length_logits`);
+  }
+}
+
 export class AutoregressiveGenerator {
   readonly kind = 'autoregressive';
   constructor(
@@ -53,7 +63,14 @@ export class AutoregressiveGenerator {
     readonly tokenizer: TokenizerSpec,
     private readonly session: ort.InferenceSession,
     private readonly textSession: ort.InferenceSession,
+    private readonly lengthEstimator: LengthEstimator | null,
   ) {}
+
+  /** Auto duration: the fewest codes before `end` may be drawn (contracts/README.md, "Auto duration"). */
+  async minAutoTokens(text: TextCondition, quantile: number): Promise<number> {
+    const logits = this.lengthEstimator && quantile > 0 ? await this.lengthEstimator.logits(text) : null;
+    return minAutoTokens(logits, quantile, this.spec.max_tokens);
+  }
 
   /**
    * The step function of one generation: runs the text graph once, then owns its key/value cache (the step
@@ -89,14 +106,15 @@ export class AutoregressiveGenerator {
     };
   }
 
-  /** Codes for a fixed `length` of tokens, or until `end` when length is null. */
-  async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {}): Promise<Int32Array> {
+  /** Codes for a fixed `length` of tokens, or until `end` (banned before `minTokens` codes) when length is null. */
+  async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {},
+    minTokens = 1): Promise<Int32Array> {
     const guided = opts.guidance !== 1;
     const step = await this.stepper(text, guided);
     const special = this.spec.special_tokens;
     const total = length ?? this.spec.max_tokens;
     const codes = await sampleAutoregressive(
-      { end: special.end, begin: special.begin, pad: special.pad, maxTokens: this.spec.max_tokens, fixedLength: length },
+      { end: special.end, begin: special.begin, pad: special.pad, maxTokens: this.spec.max_tokens, fixedLength: length, minTokens },
       opts,
       rng,
       async (token, s) => {
@@ -124,7 +142,7 @@ export class MaskedGenerator {
     readonly spec: GeneratorSpec,
     readonly tokenizer: TokenizerSpec,
     private readonly session: ort.InferenceSession,
-    private readonly lengthEstimator: ort.InferenceSession | null,
+    private readonly lengthEstimator: LengthEstimator | null,
   ) {}
 
   get canEstimateLength(): boolean {
@@ -134,13 +152,12 @@ export class MaskedGenerator {
   /** length_logits [max_tokens] for a sentence: index i means i+1 tokens. */
   async lengthLogits(text: TextCondition): Promise<Float32Array> {
     if (!this.lengthEstimator) throw new Error(`Generator "${this.spec.id}" has no length estimator; choose a duration in seconds`);
-    const out = await this.lengthEstimator.run({ sentence_embedding: float32Tensor(text.sentenceEmbedding, [1, text.hidden]) });
-    return finiteFloats(out.length_logits, `generator "${this.spec.id}" length_logits`);
+    return this.lengthEstimator.logits(text);
   }
 
-  /** Most likely token count for a sentence. */
+  /** Auto duration: the most likely token count for a sentence. */
   async estimateLength(text: TextCondition): Promise<number> {
-    return Math.min(argmax(await this.lengthLogits(text)) + 1, this.spec.max_tokens);
+    return autoLength(await this.lengthLogits(text), this.spec.max_tokens);
   }
 
   /** One model pass over flat [N*C] ids: logits [B*N*C*K], B = 2 (cond, uncond) when guided. */

@@ -126,6 +126,8 @@ export interface AutoregressiveSpec {
   maxTokens: number;
   /** Number of codes to produce, or null for auto duration (stop at `end`). */
   fixedLength: number | null;
+  /** Auto duration: `end` is banned before this many codes (at least 1; minAutoTokens). */
+  minTokens?: number;
 }
 
 /** Feeds `begin`, then each drawn code; `step(token, s)` runs the model at step s and returns V logits. */
@@ -137,18 +139,39 @@ export async function sampleAutoregressive(
 ): Promise<number[]> {
   const limit = spec.fixedLength ?? spec.maxTokens;
   if (limit < 1 || limit > spec.maxTokens) throw new Error(`Token count ${limit} is outside 1..${spec.maxTokens}`);
+  const floor = spec.fixedLength ?? Math.max(1, Math.min(spec.minTokens ?? 1, spec.maxTokens));
   const codes: number[] = [];
   let token = spec.begin;
   for (let s = 0; codes.length < limit; s++) {
     const { cond, uncond } = await step(token, s);
     const banned = [spec.begin, spec.pad];
-    if (spec.fixedLength !== null && s < spec.fixedLength) banned.push(spec.end);
+    if (s < floor) banned.push(spec.end);
     const id = draw(cond, uncond, opts, rng, banned);
     if (id === spec.end) break;
     codes.push(id);
     token = id;
   }
   return codes;
+}
+
+/** The masked generator's auto duration: the length estimator's most likely token count (lowest on ties). */
+export function autoLength(lengthLogits: Row, maxTokens: number): number {
+  return Math.min(argmax(lengthLogits) + 1, maxTokens);
+}
+
+/**
+ * The autoregressive generator's auto-duration floor: the smallest n whose estimated probability of a length
+ * <= n reaches `quantile` (running sum in ascending order); 1 without a length estimator.
+ */
+export function minAutoTokens(lengthLogits: Row | null, quantile: number, maxTokens: number): number {
+  if (lengthLogits === null || quantile <= 0) return 1;
+  const p = softmax(Float64Array.from(lengthLogits as ArrayLike<number>));
+  let running = 0;
+  for (let i = 0; i < p.length; i++) {
+    running += p[i];
+    if (running >= quantile) return Math.min(i + 1, maxTokens);
+  }
+  return Math.min(p.length, maxTokens);
 }
 
 export interface MaskedSpec {

@@ -4,7 +4,8 @@ import type { GeneratorDefaults } from '../contracts/manifest';
 import { GenerateRequestError, type SamplingSettings } from './api';
 import type { SamplingOptions } from './sampling';
 
-export type ResolvedSampling = SamplingOptions & { steps: number };
+/** `steps`: masked decoding iterations; `minLengthQuantile`: the autoregressive auto-duration floor. */
+export type ResolvedSampling = SamplingOptions & { steps: number; minLengthQuantile: number };
 
 export function resolveSampling(defaults: GeneratorDefaults, request: SamplingSettings = {}): ResolvedSampling {
   return {
@@ -13,6 +14,7 @@ export function resolveSampling(defaults: GeneratorDefaults, request: SamplingSe
     topP: request.topP ?? defaults.top_p ?? 1,
     guidance: request.guidance ?? defaults.guidance_scale ?? 1,
     steps: request.steps ?? defaults.steps ?? 10,
+    minLengthQuantile: defaults.min_length_quantile ?? 0,
   };
 }
 

@@ -34,7 +34,8 @@ from ..checksum import sha256_file
 from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
 from ..batched_sampling import ARSampler, MaskedSampler
-from ..checkpoints import load_ar, load_length_estimator, load_masked
+from ..checkpoints import (candidates, check_pair, load_ar, load_length_estimator, load_masked, load_tokenizer,
+                           trained_on)
 from .generators import Timer, TokenGenerator, frames_to_tokens
 from .retrieval import NearestCaptionRetrieval, retrieval_index
 from .text_features import TextFeatures
@@ -100,25 +101,15 @@ def _existing(spec: dict, keys: tuple[str, ...]) -> dict[str, Path]:
     return paths
 
 
-def resolve_tokenizer(ref: str, trained_sha: str | None, key: str, check_sha: bool = True) -> Path:
+def resolve_tokenizer(ref: str, trained_sha: str | None) -> Path:
     """A tokenizer checkpoint (.pt), or a run folder whose final.pt / latest.pt are the candidates. Where the
     generator recorded the sha256 of the tokenizer its tokens came from, the candidate with that sha256 wins
-    and none matching is an error (a retrained tokenizer's codes mean something else)."""
-    path = resolve(ref)
-    candidates = [path] if path.suffix == ".pt" else [path / "final.pt", path / "latest.pt"]
-    existing = [c for c in candidates if c.exists()]
+    (build_row's check_pair refuses any other: a retrained tokenizer's codes mean something else)."""
+    places = candidates(resolve(ref))
+    existing = [c for c in places if c.exists()]
     if not existing:
-        raise MissingInput(" or ".join(relative(c) for c in candidates))
-    if not trained_sha:
-        return existing[0]
-    for candidate in existing:
-        if sha256_file(candidate) == trained_sha:
-            return candidate
-    if check_sha:
-        raise SystemExit(f"{key}: no tokenizer checkpoint among {', '.join(relative(c) for c in existing)} is the one "
-                         f"the generator was trained on (sha256 {trained_sha[:12]}...); pass "
-                         f"--allow-tokenizer-mismatch to run anyway")
-    return existing[0]
+        raise MissingInput(" or ".join(relative(c) for c in places))
+    return next((c for c in existing if trained_sha and sha256_file(c) == trained_sha), existing[0])
 
 
 def _random_tokenizer(ref: str):
@@ -128,21 +119,14 @@ def _random_tokenizer(ref: str):
     return build_tokenizer(json.loads(config_path(name).read_text())).eval(), {"step": 0}
 
 
-def _load_tokenizer(path: Path):
-    from .reconstruction import tokenizer_from_state
-
-    state = torch.load(path, map_location="cpu", weights_only=False)
-    return tokenizer_from_state(state), state
-
-
 def _generator_info(spec: dict, paths: dict, state: dict, model, tok_state: dict, settings: SamplerSettings) -> dict:
     info = {"kind": spec["kind"], "checkpoint": relative(paths.get("checkpoint", Path("random-init"))),
             "step": int(state.get("step", 0)), "parameters": int(model.parameter_count()),
             "tokenizer": relative(paths.get("tokenizer", Path("random-init"))),
             "tokenizer_step": int(tok_state.get("step", 0)), "duration": spec.get("duration", "fixed"),
             "sampling": asdict(settings)}
+    info["sampling"].pop("steps" if spec["kind"] == "autoregressive" else "min_length_quantile")
     if spec["kind"] == "autoregressive":
-        info["sampling"].pop("steps")
         info["step_module"] = spec.get("step", "text_cached")
     return info
 
@@ -151,12 +135,14 @@ def _random_generator(kind: str, name: str):
     if kind == "autoregressive":
         from ..models.ar.transformer import ARConfig, ARTransformer
 
-        return ARTransformer(ARConfig.load(config_path(name))).eval(), None
-    from ..models.length_estimator import LengthConfig, LengthEstimator
-    from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
+        model = ARTransformer(ARConfig.load(config_path(name)))
+    else:
+        from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 
-    return (MaskedTransformer(MaskedConfig.load(config_path(name))).eval(),
-            LengthEstimator(LengthConfig.load(config_path("length_estimator"))).eval())
+        model = MaskedTransformer(MaskedConfig.load(config_path(name)))
+    from ..models.length_estimator import LengthConfig, LengthEstimator
+
+    return model.eval(), LengthEstimator(LengthConfig.load(config_path("length_estimator"))).eval()
 
 
 def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_size: int,
@@ -175,8 +161,8 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
                    {"kind": kind, "split": split, "captions": len(index.captions),
                     "items": sum(len(i) for i in index.items)})
     if kind == "reconstruction":                  # never timed, so never built with random_init (estimate)
-        path = resolve_tokenizer(spec["tokenizer"], None, key)
-        tokenizer, tok_state = _load_tokenizer(path)
+        path = resolve_tokenizer(spec["tokenizer"], None)
+        tokenizer, tok_state = load_tokenizer(path)
         return Row(key, spec, info={"kind": kind, "tokenizer": relative(path), "tokenizer_step": tok_state.get("step")},
                    transform=lambda motion: round_trip(tokenizer, motion))
     if kind not in ("autoregressive", "masked"):
@@ -187,25 +173,23 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         model, lengths = _random_generator(kind, Path(spec["checkpoint"]).parent.name)
         tokenizer, tok_state = _random_tokenizer(spec["tokenizer"])
     else:
-        paths = _existing(spec, ("checkpoint",) + (("length_estimator",) if kind == "masked" else ()))
+        with_lengths = kind == "masked" or "length_estimator" in spec     # AR: its auto-duration floor
+        paths = _existing(spec, ("checkpoint",) + (("length_estimator",) if with_lengths else ()))
         model, state = (load_ar if kind == "autoregressive" else load_masked)(paths["checkpoint"])
-        lengths = load_length_estimator(paths["length_estimator"])[0] if kind == "masked" else None
-        trained_sha = state.get("config", {}).get("train", {}).get("inputs", {}).get("tokenizer_sha256")
-        paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_sha, key, check_sha)
-        tokenizer, tok_state = _load_tokenizer(paths["tokenizer"])
-    columns = getattr(model.config, "columns", 1)
-    if tokenizer.columns != columns or tokenizer.config.codebook_size != model.config.codebook_size:
-        raise SystemExit(f"{key}: tokenizer {relative(paths.get('tokenizer', Path(spec['tokenizer'])))} gives "
-                         f"{tokenizer.columns} column(s), K={tokenizer.config.codebook_size}; the generator wants "
-                         f"{columns}, K={model.config.codebook_size}")
+        lengths = load_length_estimator(paths["length_estimator"])[0] if with_lengths else None
+        paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_on(state))
+        tokenizer, tok_state = load_tokenizer(paths["tokenizer"])
+    tokenizer_path = paths.get("tokenizer", Path(spec["tokenizer"]))
+    sha = sha256_file(tokenizer_path) if check_sha and state else None
+    check_pair(tokenizer, state or model, kind=kind, tokenizer_sha256=sha, generator_name=key,
+               tokenizer_name=f"tokenizer {relative(tokenizer_path)}", sha_hint="; pass --allow-tokenizer-mismatch to run anyway")
     if kind == "autoregressive":
-        sampler = ARSampler(model, settings, spec.get("step", "text_cached"))
+        sampler = ARSampler(model, settings, spec.get("step", "text_cached"), lengths)
     else:
-        sampler = MaskedSampler(model, settings, lengths, spec.get("length_mode", "sample"))
+        sampler = MaskedSampler(model, settings, lengths)
     info = _generator_info(spec, paths, state, model, tok_state, settings)
-    if kind == "masked":
+    if lengths is not None:
         info["length_estimator"] = relative(paths.get("length_estimator", Path("random-init")))
-        info["length_mode"] = spec.get("length_mode", "sample")
     generate = TokenGenerator(sampler, tokenizer, text, model.config.max_tokens, batch_size,
                               spec.get("duration", "fixed"))
     return Row(key, spec, generate, info)

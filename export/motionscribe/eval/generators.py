@@ -15,7 +15,8 @@ from .text_features import TextFeatures
 
 # --- the protocol's Generator ------------------------------------------------------------------------------
 
-TokenSampler = Callable[[torch.Tensor, torch.Tensor, np.ndarray, Sequence[int] | None, torch.Generator],
+# sampler(text_states, text_mask, sentence, n_tokens or None, seeds) -> codes per row (batched_sampling)
+TokenSampler = Callable[[torch.Tensor, torch.Tensor, np.ndarray, Sequence[int] | None, Sequence[int]],
                         list[np.ndarray]]
 
 
@@ -36,10 +37,6 @@ class Timer:
                 "ms_per_sample": 1000 * self.seconds / max(1, self.samples)}
 
 
-def torch_generator(rng: np.random.Generator) -> torch.Generator:
-    return torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
-
-
 def frames_to_tokens(frames: int, max_tokens: int) -> int:
     """A motion of `frames` frames is ceil(frames / 4) tokens (the contract pads to a multiple of 4), at
     most max_tokens (196 frames): longer motions are generated at the longest length the models know."""
@@ -50,8 +47,7 @@ class TokenGenerator:
     """protocol.Generator over a token sampler and a tokenizer.
 
     duration "fixed": each motion gets the real motion's length in tokens (T2M-GPT / MoMask evaluation) and
-    is trimmed to the real frame count; "auto": the generator decides (AR: end token; masked: length
-    estimator) and `lengths` is ignored. Prompts are batched `batch_size` at a time, sorted by length so a
+    is trimmed to the real frame count; "auto": the generator decides (contracts/README.md, "Auto duration") and `lengths` is ignored. Prompts are batched `batch_size` at a time, sorted by length so a
     batch wastes little on its longest member."""
 
     def __init__(self, sampler: TokenSampler, tokenizer: MotionVQ, text: TextFeatures, max_tokens: int,
@@ -65,7 +61,7 @@ class TokenGenerator:
     def __call__(self, captions: Sequence[str], lengths: Sequence[int] | None,
                  rng: np.random.Generator) -> list[np.ndarray]:
         start = time.perf_counter()
-        generator = torch_generator(rng)
+        seeds = rng.integers(0, 2**32, size=len(captions)).tolist()   # one generation's seed, as in the app
         fixed = self.duration == "fixed"
         if fixed and lengths is None:
             raise ValueError("fixed duration needs the lengths")
@@ -78,7 +74,7 @@ class TokenGenerator:
             batch_captions = [captions[i] for i in idx]
             states, mask = self.text.batch(batch_captions)
             codes = self.sampler(states, mask, self.text.sentence(batch_captions),
-                                 [n_tokens[i] for i in idx] if fixed else None, generator)
+                                 [n_tokens[i] for i in idx] if fixed else None, [seeds[i] for i in idx])
             for i, motion in zip(idx, self.decode(codes)):
                 motions[i] = motion[: int(lengths[i])] if fixed else motion
         self.timer.add(time.perf_counter() - start, len(captions))
