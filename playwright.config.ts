@@ -1,6 +1,10 @@
 import { defineConfig } from '@playwright/test';
 
 const PORT = 4173;
+// Side by side with `npm start` (dist/, port 5173): Vite 8 refuses a second preview of the same root, config
+// and mode ("Found another Vite preview process"), and a rebuild of dist/ would swap the files under the
+// running app. So the tests build and serve their own mode, into their own folder.
+const OUT_DIR = 'dist-e2e';
 
 export default defineConfig({
   testDir: 'e2e',
@@ -19,7 +23,7 @@ export default defineConfig({
     },
   },
   webServer: {
-    command: `npx vite build && npx vite preview --host 127.0.0.1 --strictPort --port ${PORT}`,
+    command: `npx vite build --mode e2e --outDir ${OUT_DIR} && npx vite preview --mode e2e --outDir ${OUT_DIR} --host 127.0.0.1 --strictPort --port ${PORT}`,
     url: `http://127.0.0.1:${PORT}/`,
     timeout: 240_000,
     reuseExistingServer: false,
