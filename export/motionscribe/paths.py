@@ -13,3 +13,11 @@ DEFAULT_DATA_DIR = REPO_ROOT / "data" / "bandai"
 RUNS_DIR = REPO_ROOT / "runs"  # full checkpoints and logs (git-ignored)
 MODELS_DIR = REPO_ROOT / "public" / "models"
 DOCS_RESULTS_DIR = REPO_ROOT / "docs" / "results"
+
+
+def repo_relative(path: str | Path) -> str:
+    """`path` relative to the repository root, for results files and tables; as given when outside it."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)

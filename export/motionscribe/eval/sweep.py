@@ -25,10 +25,10 @@ from pathlib import Path
 
 import torch
 
-from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR
+from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR, repo_relative
 from ..train.runtime import load_config
 from .data import DEFAULT_DATA_DIR, load_split
-from .generation import DEFAULT_CONFIG, build_row, protocol_config, relative, text_features
+from .generation import DEFAULT_CONFIG, build_row, protocol_config, text_features
 from .protocol import EvalSet, FeatureCache, evaluate_row, write_results
 
 DEFAULT_SWEEP = CONFIG_DIR / "sampling_sweep.json"
@@ -168,11 +168,11 @@ def main(argv: list[str] | None = None) -> None:
         run(json.loads(args.sweep.read_text()), load_config(args.config, []), data=args.data,
             evaluator=Evaluator(DEFAULT_WEIGHTS), out=args.out, rows=args.rows)
     document = json.loads(args.out.read_text())
-    args.table.write_text(markdown(document, relative(args.out.resolve())) + "\n")
-    print(f"wrote {relative(args.out)} and {args.table}")
+    args.table.write_text(markdown(document, repo_relative(args.out.resolve())) + "\n")
+    print(f"wrote {repo_relative(args.out)} and {args.table}")
     if args.apply or args.apply_only:
         changed = apply_picks(document, json.loads(args.sweep.read_text()), args.config, args.bundle_config)
-        print(f"picks applied to {relative(args.config)} and {relative(args.bundle_config)}: "
+        print(f"picks applied to {repo_relative(args.config)} and {repo_relative(args.bundle_config)}: "
               + ("; ".join(changed) if changed else "unchanged"))
 
 
