@@ -13,14 +13,17 @@ const manifest: Manifest = JSON.parse(readFileSync(path.resolve(__dirname, '../.
 
 describe('sampling settings', () => {
   it('takes what the request sets, else the manifest default, else the neutral value', () => {
-    const defaults = { temperature: 0.8, top_k: 13, guidance_scale: 2 };
-    expect(resolveSampling(defaults, { topK: 5, steps: 4 })).toEqual({ temperature: 0.8, topK: 5, topP: 1, guidance: 2, steps: 4 });
-    expect(resolveSampling({})).toEqual({ temperature: 1, topK: 0, topP: 1, guidance: 1, steps: 10 });
+    const defaults = { temperature: 0.8, top_k: 13, guidance_scale: 2, min_length_quantile: 0.05 };
+    expect(resolveSampling(defaults, { topK: 5, steps: 4 })).toEqual({ temperature: 0.8, topK: 5, topP: 1, guidance: 2, steps: 4, minLengthQuantile: 0.05 });
+    expect(resolveSampling({})).toEqual({ temperature: 1, topK: 0, topP: 1, guidance: 1, steps: 10, minLengthQuantile: 0 });
     expect(resolveSampling(defaults, { temperature: 0 }).temperature).toBe(0); // 0 is a setting, not "unset"
   });
 
-  it('gives the form the same values the engine would use', () => {
-    for (const g of manifest.generators) expect(samplingFields(g.defaults)).toEqual(resolveSampling(g.defaults, {}));
+  it('gives the form the same values the engine would use, for the settings the form shows', () => {
+    for (const g of manifest.generators) {
+      const { temperature, topK, topP, guidance, steps } = resolveSampling(g.defaults, {});
+      expect(samplingFields(g.defaults)).toEqual({ temperature, topK, topP, guidance, steps });
+    }
   });
 
   it('names the first setting out of range', () => {

@@ -18,7 +18,8 @@ export interface FormValues {
 
 /** The sampling fields of the form for a generator's manifest defaults (no defaults: the neutral settings). */
 export function samplingFields(defaults: GeneratorDefaults = {}): Pick<FormValues, 'temperature' | 'topK' | 'topP' | 'guidance' | 'steps'> {
-  return resolveSampling(defaults);
+  const { temperature, topK, topP, guidance, steps } = resolveSampling(defaults);
+  return { temperature, topK, topP, guidance, steps };
 }
 
 /** Auto duration needs a length estimator on masked generators. */
