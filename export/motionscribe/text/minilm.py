@@ -127,34 +127,42 @@ class MiniLMEncoder(nn.Module):
         return x, sentence
 
 
+_EMBEDDING_RENAMES = {
+    "embeddings.word_embeddings.": "word_embeddings.",
+    "embeddings.position_embeddings.": "position_embeddings.",
+    "embeddings.token_type_embeddings.": "token_type_embeddings.",
+    "embeddings.LayerNorm.": "embedding_norm.",
+}
+_LAYER_RENAMES = {  # within encoder.layer.<i>.
+    "attention.self.query.": "attention.query.",
+    "attention.self.key.": "attention.key.",
+    "attention.self.value.": "attention.value.",
+    "attention.output.dense.": "attention.output.",
+    "attention.output.LayerNorm.": "attention.norm.",
+    "intermediate.dense.": "intermediate.",
+    "output.dense.": "output.",
+    "output.LayerNorm.": "norm.",
+}
+
+
+def _renamed(name: str, renames: dict[str, str]) -> str | None:
+    """`name` with the first matching prefix swapped for its new one; None where no prefix matches."""
+    for old, new in renames.items():
+        if name.startswith(old):
+            return new + name[len(old):]
+    return None
+
+
 def _hf_to_ours(name: str) -> str | None:
     """Map a Hugging Face BertModel weight name to this module's, or None for weights we do not use."""
     if name.startswith("pooler.") or name == "embeddings.position_ids":
         return None
-    renames = {
-        "embeddings.word_embeddings.": "word_embeddings.",
-        "embeddings.position_embeddings.": "position_embeddings.",
-        "embeddings.token_type_embeddings.": "token_type_embeddings.",
-        "embeddings.LayerNorm.": "embedding_norm.",
-    }
-    for old, new in renames.items():
-        if name.startswith(old):
-            return new + name[len(old):]
+    if (ours := _renamed(name, _EMBEDDING_RENAMES)) is not None:
+        return ours
     if name.startswith("encoder.layer."):
         index, rest = name[len("encoder.layer."):].split(".", 1)
-        layer_renames = {
-            "attention.self.query.": "attention.query.",
-            "attention.self.key.": "attention.key.",
-            "attention.self.value.": "attention.value.",
-            "attention.output.dense.": "attention.output.",
-            "attention.output.LayerNorm.": "attention.norm.",
-            "intermediate.dense.": "intermediate.",
-            "output.dense.": "output.",
-            "output.LayerNorm.": "norm.",
-        }
-        for old, new in layer_renames.items():
-            if rest.startswith(old):
-                return f"layers.{index}.{new}{rest[len(old):]}"
+        if (ours := _renamed(rest, _LAYER_RENAMES)) is not None:
+            return f"layers.{index}.{ours}"
     raise KeyError(f"unexpected weight {name}")
 
 
