@@ -3,17 +3,9 @@
 # same for every K, then reconstruction on the test split and the generated table. Resumable: run it again
 # and each K continues from its checkpoint. Checkpoints stay under runs/ (not shipped, not committed).
 #   scripts/train-codebook-ablation.sh [--steps N] [train args...]     (default 150 steps)
-set -euo pipefail
-cd "$(dirname "$0")/../export"
-STEPS=150
-if [ "${1:-}" = "--steps" ]; then STEPS=$2; shift 2; fi
 CKPT=../runs/ablation-checkpoints
-args=()
+source "$(dirname "$0")/lib/short-schedule.sh" "$@"
 for K in 16 32 64 128 256 512 1024; do
-  uv run --frozen python -m motionscribe.train.vq --config configs/vq_conv2d.json --name "vq_conv2d_k$K" \
-    --checkpoints "$CKPT" --set "codebook_size=$K" "train.steps=$STEPS" "train.warmup=$((STEPS / 6))" \
-    "train.val_every=$STEPS" "$@"
-  args+=(--tokenizer "K$K=$CKPT/vq_conv2d_k$K/final.pt")
+  train_short "K$K" "vq_conv2d_k$K" vq_conv2d "codebook_size=$K"
 done
-uv run --frozen python -m motionscribe.eval.reconstruction "${args[@]}" --own-extractor-only \
-  --title "Codebook-size ablation, conv2d, $STEPS steps each" --out results/codebook_ablation.json
+reconstruct "Codebook-size ablation, conv2d, $STEPS steps each" results/codebook_ablation.json
