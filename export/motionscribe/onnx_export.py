@@ -30,40 +30,28 @@ class ParityError(AssertionError):
     pass
 
 
-class TokenizerEncoder(nn.Module):
-    def __init__(self, vq: MotionVQ):
+class TokenizerPart(nn.Module):
+    """A tokenizer's encode or decode as a graph's forward."""
+
+    def __init__(self, vq: MotionVQ, part: str):
         super().__init__()
         self.vq = vq
+        self.part = part
 
-    def forward(self, motion):
-        return self.vq.encode(motion)
-
-
-class TokenizerDecoder(nn.Module):
-    def __init__(self, vq: MotionVQ):
-        super().__init__()
-        self.vq = vq
-
-    def forward(self, tokens):
-        return self.vq.decode(tokens)
+    def forward(self, x):
+        return getattr(self.vq, self.part)(x)
 
 
-class MaskedLogits(nn.Module):
-    def __init__(self, model: MaskedTransformer):
+class OutputOf(nn.Module):
+    """One entry of a model's output dict as a graph's forward ("logits", "length_logits")."""
+
+    def __init__(self, model: nn.Module, key: str):
         super().__init__()
         self.model = model
+        self.key = key
 
-    def forward(self, tokens, text_states, text_mask):
-        return self.model(tokens, text_states, text_mask)["logits"]
-
-
-class LengthLogits(nn.Module):
-    def __init__(self, model: LengthEstimator):
-        super().__init__()
-        self.model = model
-
-    def forward(self, sentence_embedding):
-        return self.model(sentence_embedding)["length_logits"]
+    def forward(self, *inputs):
+        return self.model(*inputs)[self.key]
 
 
 def session(path: str | Path) -> ort.InferenceSession:
@@ -149,7 +137,7 @@ def example_motion(rng: np.random.Generator, vq: MotionVQ, batch: int, frames: i
 
 def export_tokenizer(vq: MotionVQ, encoder_path: Path, decoder_path: Path, seed: int = 0) -> tuple[dict, dict]:
     vq.eval()
-    encoder, decoder = TokenizerEncoder(vq), TokenizerDecoder(vq)
+    encoder, decoder = TokenizerPart(vq, "encode"), TokenizerPart(vq, "decode")
     token_axes = {0: "B", 1: "N"}
     _export(encoder, (torch.zeros(1, 8, NUM_JOINTS, 2),), encoder_path, ["motion"], ["tokens"],
             {"motion": {0: "B", 1: "T"}, "tokens": token_axes})
@@ -219,7 +207,7 @@ def export_ar(model: ARTransformer, step_path: Path, text_path: Path, seed: int 
 
 def export_masked(model: MaskedTransformer, path: Path, seed: int = 0) -> dict:
     model.eval()
-    wrapper = MaskedLogits(model)
+    wrapper = OutputOf(model, "logits")
     cfg = model.config
     args = (torch.full((1, 3, cfg.columns), cfg.special_tokens["mask"], dtype=torch.long),
             torch.zeros(1, 4, cfg.text_dim), torch.ones(1, 4, dtype=torch.long))
@@ -235,7 +223,7 @@ def export_masked(model: MaskedTransformer, path: Path, seed: int = 0) -> dict:
 
 def export_length_estimator(model: LengthEstimator, path: Path, seed: int = 0) -> dict:
     model.eval()
-    wrapper = LengthLogits(model)
+    wrapper = OutputOf(model, "length_logits")
     _export(wrapper, (torch.zeros(1, model.config.text_dim),), path, ["sentence_embedding"], ["length_logits"],
             {"sentence_embedding": {0: "B"}, "length_logits": {0: "B"}})
     rng = np.random.default_rng(seed)

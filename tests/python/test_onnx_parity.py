@@ -130,4 +130,4 @@ def test_parity_check_catches_a_mismatch(tmp_path):
         model.net[-1].bias.add_(1e-2)   # torch now differs from the exported graph
     feeds = {"sentence_embedding": np.full((1, 384), 384 ** -0.5, np.float32)}
     with pytest.raises(onnx_export.ParityError):
-        onnx_export.check_parity(onnx_export.LengthLogits(model), tmp_path / "len.onnx", feeds)
+        onnx_export.check_parity(onnx_export.OutputOf(model, "length_logits"), tmp_path / "len.onnx", feeds)
