@@ -7,7 +7,7 @@ import torch
 
 from motionscribe import onnx_export
 from motionscribe.bundle import BundleError, build_bundle, collect_metrics, update_index
-from motionscribe.eval.reconstruction import load_tokenizer
+from motionscribe.checkpoints import load_tokenizer
 from motionscribe.manifest import validate_bundle
 from motionscribe.models import config_path
 from motionscribe.models.ar.transformer import ARConfig, ARTransformer
@@ -96,7 +96,7 @@ def test_ort_decoder_matches_torch_decode(workspace):
     manifest = build_bundle(workspace["config"], workspace["out"])
     rng = np.random.default_rng(0)
     for entry, name in zip(manifest["tokenizers"], ("vq_conv2d_tiny", "vq_joint2d_c6_tiny")):
-        vq = load_tokenizer(workspace["ckpt"] / name / "final.pt")
+        vq, _ = load_tokenizer(workspace["ckpt"] / name / "final.pt")
         shape = (2, 5) if entry["columns"] == 1 else (2, 5, entry["columns"])
         tokens = rng.integers(0, entry["codebook_size"], shape).astype(np.int64)
         (got,) = onnx_export.session(workspace["out"] / entry["decoder"]["file"]).run(None, {"tokens": tokens})

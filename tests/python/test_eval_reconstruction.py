@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import torch
 
+from motionscribe.checkpoints import load_tokenizer
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import reconstruction, reconstruction_tables
@@ -66,7 +67,7 @@ def test_rows_hold_mpjpe_in_units_and_pixels(results):
 
 def test_mpjpe_matches_a_direct_computation(results, test_split):
     _, doc = results
-    model = reconstruction.load_tokenizer(doc["checkpoints"]["conv2d"])
+    model, _ = load_tokenizer(doc["checkpoints"]["conv2d"])
     motions = [test_split.motion(i) for i in range(len(test_split))]
     errors = [np.linalg.norm(reconstruction.reconstruct(model, m) - m, axis=-1).mean() for m in motions]
     assert doc["rows"]["conv2d"]["mpjpe"] == pytest.approx(float(np.mean(errors)), rel=1e-5)

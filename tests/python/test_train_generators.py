@@ -362,7 +362,7 @@ def test_fit_report_scores_training_pieces_against_val(ws):
     saved = vq_path.read_bytes()
     try:
         _save_tokenizer(ws["ckpt"], "vq_joint2d_c6_tiny", 99)            # other weights under the same name
-        with pytest.raises(SystemExit, match="trained on vq_joint2d_c6_tiny"):
+        with pytest.raises(SystemExit, match="trained on the tokens of another tokenizer checkpoint"):
             fit.fit_report(ws["ckpt"] / "masked_fit_tiny" / "final.pt", ws["data"], ws["ckpt"])
     finally:
         vq_path.write_bytes(saved)

@@ -20,7 +20,7 @@ from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
 from ..train.vq import EXPORT_DIR, REPO_DIR
-from ..checkpoints import load_generator
+from ..checkpoints import check_pair, load_generator
 
 TASKS = {
     "masked": (train_masked.MaskedTask, train_masked.TRAIN_DEFAULTS),
@@ -39,9 +39,7 @@ def fit_report(path: str | Path, data: str | Path, checkpoints: str | Path) -> t
     model, ckpt = load_generator(path)
     task_cls, defaults = TASKS[ckpt["kind"]]
     meta, sets = tokens.load(data, ckpt["tokenizer"], checkpoints, ("train", "val"))
-    if meta["sha256"] != ckpt["tokenizer_sha256"]:
-        raise SystemExit(f"{path}: trained on {ckpt['tokenizer']} {ckpt['tokenizer_sha256'][:12]}, but "
-                         f"{checkpoints} holds {meta['sha256'][:12]}")
+    check_pair(meta, ckpt, generator_name=str(path), tokenizer_name=f"{checkpoints}/{ckpt['tokenizer']}")
     texts = {split: textcache.ensure(data, split) for split in ("train", "val")}
     train = {**defaults, **ckpt["config"]["train"]}
     subset = evenly_spaced(sets["train"], len(sets["val"]))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import subprocess
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Protocol, Sequence
@@ -19,7 +18,7 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 
 from motionscribe.eval import metrics
-from motionscribe.paths import REPO_ROOT
+from motionscribe.version import code_version
 
 Generator = Callable[[Sequence[str], Sequence[int], np.random.Generator], list[np.ndarray]]
 
@@ -168,14 +167,6 @@ def evaluate_row(test: EvalSet, evaluator: FeatureEvaluator, config: ProtocolCon
     if groups is not None:
         summary["by_group"] = {label: by_group[label].summary() for label in sorted(by_group)}
     return summary
-
-
-def code_version() -> str:
-    try:
-        return subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def results_document(title: str, evaluator: FeatureEvaluator, config: ProtocolConfig, split: str,

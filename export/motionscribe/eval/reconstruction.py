@@ -21,28 +21,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ..checkpoints import load_tokenizer
 from ..data.dataset import MotionDataset
-from ..models.vq import DOWNSAMPLE, MotionVQ, build_tokenizer
+from ..models.vq import DOWNSAMPLE, MotionVQ
 from ..paths import DEFAULT_DATA_DIR
 from ..skeleton import JOINTS
 from ..train.tokens import pad_to_multiple
 from .metrics import diversity, fid, mean_and_interval
-from .protocol import code_version
+from ..version import code_version
 
 PIXELS_PER_UNIT = 512 * 0.8
 WINDOW = 64
-
-
-def tokenizer_from_state(state: dict) -> MotionVQ:
-    """A tokenizer from a training checkpoint's {"model": state_dict, "config": ...} (train/runtime.py)."""
-    config = {k: v for k, v in state["config"].items() if k != "train"}
-    model = build_tokenizer(config)
-    model.load_state_dict(state["model"])
-    return model.eval()
-
-
-def load_tokenizer(path: str | Path) -> MotionVQ:
-    return tokenizer_from_state(torch.load(path, map_location="cpu", weights_only=False))
 
 
 def trim_to_downsample(motion: np.ndarray) -> np.ndarray:
@@ -154,8 +143,8 @@ def main(argv: list[str] | None = None) -> None:
     tokenizers, steps = {}, {}
     for item in args.tokenizer:
         name, _, path = item.partition("=")
-        state = torch.load(path, map_location="cpu", weights_only=False)
-        tokenizers[name], steps[name] = tokenizer_from_state(state), int(state.get("step", -1))
+        tokenizers[name], state = load_tokenizer(path)
+        steps[name] = int(state.get("step", -1))
     ds = MotionDataset(args.data, args.split)
     result = evaluate(tokenizers, ds, repeats=args.repeats, own_extractor_only=args.own_extractor_only)
     for name, row in result["rows"].items():

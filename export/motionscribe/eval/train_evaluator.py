@@ -22,6 +22,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from motionscribe.checkpoints import read
 from motionscribe.eval import metrics
 from motionscribe.eval.data import Clip, load_split
 from motionscribe.eval.evaluator import (DEFAULT_CONFIG, EvaluatorConfig, EvaluatorModel, frame_features, pad_motions,
@@ -127,7 +128,7 @@ def train(config_path: Path, data_dir: Path | None) -> dict:
     rng = np.random.default_rng(opt["seed"])
     step, best, history = 0, {"top1": -1.0}, []
     if state_path.exists():
-        state = torch.load(state_path, weights_only=False)
+        state = read(state_path)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         schedule.load_state_dict(state["schedule"])

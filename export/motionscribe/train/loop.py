@@ -24,6 +24,7 @@ import torch
 import torch.distributed as dist
 from tqdm import tqdm
 
+from ..checkpoints import read
 from . import textcache, tokens
 from .runtime import Checkpointer, Runtime, load_config, seed_everything, setup, unwrap
 from .vq import EXPORT_DIR, REPO_DIR, learning_rate
@@ -107,7 +108,7 @@ def check_same_data(ckpt: Checkpointer, config: dict) -> None:
     source = ckpt.resume_source()
     if source is None:
         return
-    stored = torch.load(source, map_location="cpu", weights_only=False)["config"]["train"].get("inputs", {})
+    stored = read(source)["config"]["train"].get("inputs", {})
     now = config["train"].get("inputs", {})
     for key in ("tokenizer_sha256",):
         if stored.get(key) and now.get(key) and stored[key] != now[key]:

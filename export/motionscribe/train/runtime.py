@@ -17,6 +17,8 @@ import numpy as np
 import torch
 import torch.distributed as dist
 
+from ..checkpoints import read
+
 
 @dataclass
 class Runtime:
@@ -142,7 +144,7 @@ class Checkpointer:
         path = self.resume_source()
         if path is None:
             return 0, False
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = read(path)
         try:
             unwrap(model).load_state_dict(state["model"])
         except RuntimeError as err:

@@ -28,9 +28,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from ..checkpoints import load_tokenizer, resolve
 from ..checksum import sha256_file
 from ..data.dataset import MotionDataset
-from ..models.vq import DOWNSAMPLE, MotionVQ, build_tokenizer
+from ..models.vq import DOWNSAMPLE, MotionVQ
 
 MAX_FRAMES = 196
 SPLITS = ("train", "val", "test")
@@ -51,30 +52,6 @@ class TokenSet:
 
     def piece_captions(self, i: int) -> list[str]:
         return self.captions[int(self.item[i])]
-
-
-def resolve_checkpoint(ref: str, checkpoints: str | Path) -> Path:
-    """A tokenizer checkpoint from a path, or a run name under `checkpoints` (final.pt, else latest.pt)."""
-    path = Path(ref)
-    if path.suffix == ".pt":
-        if not path.exists():
-            raise FileNotFoundError(path)
-        return path
-    for file in ("final.pt", "latest.pt"):
-        candidate = Path(checkpoints) / ref / file
-        if candidate.exists():
-            return candidate
-    raise FileNotFoundError(f"no tokenizer checkpoint {ref!r}: looked for final.pt / latest.pt under "
-                            f"{Path(checkpoints) / ref}")
-
-
-def load_tokenizer(path: Path) -> tuple[MotionVQ, dict]:
-    state = torch.load(path, map_location="cpu", weights_only=False)
-    vq = build_tokenizer(state["config"])
-    vq.load_state_dict(state["model"])
-    return vq.eval(), state
-
-
 
 
 def pieces(frames: int, max_frames: int = MAX_FRAMES) -> list[tuple[int, int]]:
@@ -154,7 +131,7 @@ def _read(path: Path, splits) -> tuple[dict, dict[str, TokenSet]]:
 def load(data: str | Path, tokenizer: str, checkpoints: str | Path, splits=SPLITS,
          max_frames: int = MAX_FRAMES, device=None) -> tuple[dict, dict[str, TokenSet]]:
     """(meta, {split: TokenSet}) from the cache, encoding first when the cache is missing or stale."""
-    ckpt = resolve_checkpoint(tokenizer, checkpoints)
+    ckpt = resolve(tokenizer, checkpoints)   # a path, or a run name under `checkpoints` (final.pt, else latest.pt)
     digest = sha256_file(ckpt)
     vq, state = load_tokenizer(ckpt)
     name = state["config"].get("name") or ckpt.parent.name
