@@ -11,18 +11,18 @@ import motionscribe
 PACKAGE_DIR = Path(motionscribe.__file__).parent
 
 
-def modules() -> dict[str, tuple[Path, bool]]:
+def modules(package_dir: Path) -> dict[str, tuple[Path, bool]]:
     """Dotted name -> (file, is a package's __init__)."""
     found = {}
-    for path in PACKAGE_DIR.rglob("*.py"):
-        parts = list(path.relative_to(PACKAGE_DIR.parent).with_suffix("").parts)
+    for path in package_dir.rglob("*.py"):
+        parts = list(path.relative_to(package_dir.parent).with_suffix("").parts)
         is_package = parts[-1] == "__init__"
         found[".".join(parts[:-1] if is_package else parts)] = (path, is_package)
     return found
 
 
-def import_graph() -> dict[str, set[str]]:
-    mods = modules()
+def import_graph(package_dir: Path = PACKAGE_DIR) -> dict[str, set[str]]:
+    mods = modules(package_dir)
 
     def known(name: str) -> str | None:
         while name and name not in mods:
@@ -94,11 +94,17 @@ def test_cycles_are_found():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-def test_graph_sees_function_level_and_relative_imports():
-    graph = import_graph()
-    assert "motionscribe.synthetic" in graph["motionscribe.goldens"]  # imported inside a function
-    assert "motionscribe.skeleton" in graph["motionscribe.models.vq.base"]  # from ...skeleton import
-    assert "motionscribe.models" in graph["motionscribe.eval.generation"]  # a package runs before its module
+def test_graph_sees_function_level_relative_and_package_imports(tmp_path):
+    files = {"__init__.py": "", "a.py": "def f():\n    from . import b\n", "b.py": "from .sub.c import x\n",
+             "sub/__init__.py": "", "sub/c.py": "from .. import a\nimport json\nx = 1\n"}
+    for name, text in files.items():
+        (tmp_path / "pkg" / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "pkg" / name).write_text(text)
+    graph = import_graph(tmp_path / "pkg")
+    assert graph["pkg.a"] == {"pkg.b"}
+    assert graph["pkg.b"] == {"pkg.sub", "pkg.sub.c"}  # a package's __init__ runs before its module
+    assert graph["pkg.sub.c"] == {"pkg.a"}
+    assert cycles(graph) == [["pkg.a", "pkg.b", "pkg.sub.c"]]
 
 
 def test_no_import_cycles():
