@@ -21,16 +21,18 @@ from safetensors.torch import load_file, save_file
 from torch import nn
 
 from ..checksum import sha256_file
+from ..models.config import JsonConfig
 from ..paths import CHECKPOINTS_DIR, CONFIG_DIR
+from ..skeleton import JOINTS, NUM_JOINTS
 
 DEFAULT_CONFIG = CONFIG_DIR / "evaluator.json"
 DEFAULT_WEIGHTS = CHECKPOINTS_DIR / "evaluator" / "evaluator.safetensors"
-RIGHT_HIP, LEFT_HIP = 8, 11  # contracts/coco18.json
-FEATURES_PER_FRAME = 18 * 2 + 2 + 18 * 2
+RIGHT_HIP, LEFT_HIP = JOINTS.index("right_hip"), JOINTS.index("left_hip")
+FEATURES_PER_FRAME = NUM_JOINTS * 2 + 2 + NUM_JOINTS * 2
 
 
 @dataclass(frozen=True)
-class EvaluatorConfig:
+class EvaluatorConfig(JsonConfig):
     version: str = "evaluator-v1"
     width: int = 128
     layers: int = 2
@@ -43,8 +45,7 @@ class EvaluatorConfig:
 
     @classmethod
     def from_json(cls, path: Path = DEFAULT_CONFIG) -> "EvaluatorConfig":
-        raw = json.loads(Path(path).read_text())["model"]
-        return cls(**raw)
+        return cls.from_dict(json.loads(Path(path).read_text())["model"])
 
 
 def frame_features(motion: torch.Tensor) -> torch.Tensor:
@@ -124,7 +125,7 @@ def pad_motions(motions: Sequence[np.ndarray], max_frames: int) -> tuple[torch.T
             m = m[start:start + max_frames]
         cropped.append(m)
     lengths = torch.tensor([len(m) for m in cropped])
-    batch = torch.zeros(len(cropped), int(lengths.max()), 18, 2)
+    batch = torch.zeros(len(cropped), int(lengths.max()), NUM_JOINTS, 2)
     for i, m in enumerate(cropped):
         batch[i, : len(m)] = torch.from_numpy(m)
     return batch, lengths

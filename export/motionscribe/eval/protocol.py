@@ -18,6 +18,7 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 
 from motionscribe.eval import metrics
+from motionscribe.models.config import JsonConfig
 from motionscribe.version import code_version
 
 Generator = Callable[[Sequence[str], Sequence[int], np.random.Generator], list[np.ndarray]]
@@ -33,7 +34,7 @@ class FeatureEvaluator(Protocol):
 
 
 @dataclass(frozen=True)
-class ProtocolConfig:
+class ProtocolConfig(JsonConfig):
     batch_size: int = 32
     top_k: int = 3
     repeats: int = 20
@@ -45,7 +46,7 @@ class ProtocolConfig:
 
     @classmethod
     def from_json(cls, path: Path) -> "ProtocolConfig":
-        return cls(**json.loads(Path(path).read_text()).get("protocol", {}))
+        return cls.from_dict(json.loads(Path(path).read_text()).get("protocol", {}))
 
 
 @dataclass

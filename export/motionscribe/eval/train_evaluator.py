@@ -109,7 +109,7 @@ def validate(model: EvaluatorModel, clips: list[Clip], caption_index: dict[str, 
 
 def train(config_path: Path, data_dir: Path | None) -> dict:
     raw = json.loads(config_path.read_text())
-    cfg = EvaluatorConfig(**raw["model"])
+    cfg = EvaluatorConfig.from_dict(raw["model"])
     opt = raw["training"]
     torch.set_num_threads(opt["threads"])
     torch.manual_seed(opt["seed"])
