@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from motionscribe.data.store import write_dataset
+from motionscribe.train import loop
 from motionscribe.train import vq as train_vq
 from motionscribe.train.runtime import load_config
 
@@ -58,9 +59,9 @@ def test_trains_checkpoints_and_resumes(tmp_path):
 
 def test_learning_rate_warms_up_again_after_a_weights_only_resume():
     train = {**train_vq.TRAIN_DEFAULTS, "steps": 1000, "warmup": 100, "rewarm": 10}
-    assert train_vq.learning_rate(0, train, 0) == pytest.approx(train["lr"] / 100)
-    assert train_vq.learning_rate(500, train, 500) == pytest.approx(train["lr"] / 10 * 1 / 1)  # first rewarm step
-    assert train_vq.learning_rate(999, train, 0) < train_vq.learning_rate(200, train, 0)
+    assert loop.learning_rate(0, train, 0) == pytest.approx(train["lr"] / 100)
+    assert loop.learning_rate(500, train, 500) == pytest.approx(train["lr"] / 10 * 1 / 1)  # first rewarm step
+    assert loop.learning_rate(999, train, 0) < loop.learning_rate(200, train, 0)
 
 
 def test_config_overrides_parse_json_values(tmp_path):

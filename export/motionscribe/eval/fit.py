@@ -19,7 +19,7 @@ import torch
 from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
-from ..train.vq import EXPORT_DIR, REPO_DIR
+from ..paths import EXPORT_DIR, REPO_ROOT as REPO_DIR
 from ..checkpoints import check_pair, load_generator
 
 TASKS = {

@@ -9,7 +9,7 @@ As in T2M-GPT, a share (train.corruption) of the input codes is replaced by rand
 stay), so the model learns to continue from its own imperfect samples. For classifier-free guidance a
 share (train.cond_drop) of the rows gets an all-zero text_mask: the contract's unconditional row, which
 reads only the learned null slot. Token and text caches are built on first use (train/tokens.py,
-train/textcache.py). Resumes like train/vq.py; --set train.steps=... overrides the schedule.
+train/textcache.py). Resumes like every training (train/loop.py); --set train.steps=... overrides the schedule.
 """
 from __future__ import annotations
 
@@ -22,7 +22,6 @@ from ..models.ar.transformer import ARConfig, ARTransformer, make_ar_batch
 from ..models.attention import drop_text
 from . import loop
 from .textcache import TextCache
-from .tokens import TokenSet
 
 TRAIN_DEFAULTS = {**loop.DEFAULTS, "tokenizer": "vq_conv2d", "corruption": 0.3, "cond_drop": 0.1,
                   "length_buckets": 2, "val_batch": 128}
@@ -37,13 +36,7 @@ def corrupt(inputs: torch.Tensor, cfg: ARConfig, share: float) -> torch.Tensor:
     return torch.where(hit, noise, inputs)
 
 
-class ARTask:
-    def __init__(self, model: ARTransformer, train: dict, sets: dict[str, TokenSet],
-                 texts: dict[str, TextCache], device):
-        self.model, self.train, self.device = model, train, device
-        self.cfg = model.config
-        self.sets, self.texts = sets, texts
-
+class ARTask(loop.TokenTask):
     def describe(self) -> str:
         return (f"K={self.cfg.codebook_size} train={len(self.sets['train'])} val={len(self.sets['val'])} "
                 f"sequences, corruption={self.train['corruption']} cond_drop={self.train['cond_drop']}")
@@ -98,20 +91,12 @@ class ARTask:
                 "val_loss_uncond": sums["loss_uncond"] / n}
 
 
+TRAINER = loop.Trainer("autoregressive", ARConfig, ARTransformer, ARTask, TRAIN_DEFAULTS,
+                       lambda cfg: {"columns": 1, "codebook_size": cfg.codebook_size, "max_tokens": cfg.max_tokens})
+
+
 def main(argv: list[str] | None = None) -> None:
-    args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS)
-    cfg = ARConfig.from_dict(config)
-    meta, sets, texts = loop.load_inputs(args, config, rt)
-    if meta["columns"] != 1 or meta["codebook_size"] != cfg.codebook_size or meta["max_tokens"] != cfg.max_tokens:
-        raise SystemExit(f"{name}: tokenizer {meta['tokenizer']} gives {meta['columns']} column(s), K="
-                         f"{meta['codebook_size']}, max {meta['max_tokens']} tokens; the config wants 1, "
-                         f"K={cfg.codebook_size}, {cfg.max_tokens}")
-    model = ARTransformer(cfg)
-    task = ARTask(model, config["train"], sets, texts, rt.device)
-    loop.run(task, config, args, rt, name,
-             {"kind": "autoregressive", "special_tokens": cfg.special_tokens, **config["train"]["inputs"],
-              "parameters": model.parameter_count()})
-    rt.close()
+    loop.main_for(TRAINER, argv, __doc__)
 
 
 if __name__ == "__main__":

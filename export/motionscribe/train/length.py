@@ -23,11 +23,10 @@ from .tokens import TokenSet
 TRAIN_DEFAULTS = {**loop.DEFAULTS, "tokenizer": "vq_joint2d_c6", "batch": 256, "lr": 1e-3, "val_batch": 1024}
 
 
-class LengthTask:
+class LengthTask(loop.TokenTask):
     def __init__(self, model: LengthEstimator, train: dict, sets: dict[str, TokenSet],
                  texts: dict[str, TextCache], device):
-        self.model, self.train, self.device = model, train, device
-        self.sets, self.texts = sets, texts
+        super().__init__(model, train, sets, texts, device)
         self.lengths = {split: torch.from_numpy(ts.lengths()) for split, ts in sets.items()}
 
     def describe(self) -> str:
@@ -68,17 +67,12 @@ class LengthTask:
                 "val_mean_length": float(np.mean([len(ts.codes[i]) for i, _ in pairs])) if pairs else 0.0}
 
 
+TRAINER = loop.Trainer("length_estimator", LengthConfig, LengthEstimator, LengthTask, TRAIN_DEFAULTS,
+                       lambda cfg: {"max_tokens": cfg.max_tokens})
+
+
 def main(argv: list[str] | None = None) -> None:
-    args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS)
-    cfg = LengthConfig.from_dict(config)
-    meta, sets, texts = loop.load_inputs(args, config, rt)
-    if meta["max_tokens"] != cfg.max_tokens:
-        raise SystemExit(f"{name}: tokens run to {meta['max_tokens']}, the config's max_tokens is {cfg.max_tokens}")
-    model = LengthEstimator(cfg)
-    task = LengthTask(model, config["train"], sets, texts, rt.device)
-    loop.run(task, config, args, rt, name, {"kind": "length_estimator", **config["train"]["inputs"],
-                                            "parameters": model.parameter_count()})
-    rt.close()
+    loop.main_for(TRAINER, argv, __doc__)
 
 
 if __name__ == "__main__":

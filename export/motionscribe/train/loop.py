@@ -1,4 +1,4 @@
-"""The step loop shared by the generator trainings (ar.py, masked.py, length.py): command line, AdamW,
+"""The step loop every training shares (vq.py, ar.py, masked.py, length.py): command line, AdamW,
 warm-up + cosine schedule, tqdm progress, validation log, checkpoints, time budget and resume.
 
 A trainer hands `run` a task object with
@@ -8,6 +8,9 @@ A trainer hands `run` a task object with
                               sequence length so short sequences are not padded to the longest of the step
     loss(model, batch)        {"loss": summed over the batch's targets, "correct": how many argmax hits}
     validate(model) -> dict   metrics on the validation split (called in eval mode, without gradients)
+    describe() -> str         what the start-up line says about the data
+    step_log (optional)       log name -> key of loss()'s output, summed over the micro-batches and divided
+                              by their count like the loss (default: loss, and accuracy from "correct")
 The step's loss is the sum over its micro-batches divided by their total count, so splitting a step
 changes nothing but the padding.
 """
@@ -15,53 +18,58 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import random
 import time
 from contextlib import nullcontext
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import torch
 import torch.distributed as dist
 from tqdm import tqdm
 
 from ..checkpoints import read
+from ..paths import CHECKPOINTS_DIR, DEFAULT_DATA_DIR, RUNS_DIR
 from . import textcache, tokens
 from .runtime import Checkpointer, Runtime, load_config, seed_everything, setup, unwrap
-from .vq import EXPORT_DIR, REPO_DIR, learning_rate
 
 DEFAULTS = {
     "steps": 3000, "batch": 64, "lr": 3e-4, "weight_decay": 0.01, "warmup": 200, "rewarm": 100,
     "final_lr_fraction": 0.1, "grad_clip": 1.0, "seed": 0, "val_every": 250, "checkpoint_every_s": 300,
     "length_buckets": 1, "precision": "fp32",
 }
+ACCURACY_LOG = {"loss": "loss", "accuracy": "correct"}
 
 
-def parser(doc: str) -> argparse.ArgumentParser:
+def parser(doc: str, tokenizer: bool = True) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=doc.split("\n")[0])
     p.add_argument("--config", required=True)
-    p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))
-    p.add_argument("--tokenizer", default=None,
-                   help="tokenizer checkpoint path or run name under --checkpoints (default: the config's "
-                        "train.tokenizer)")
+    p.add_argument("--data", default=str(DEFAULT_DATA_DIR))
+    if tokenizer:
+        p.add_argument("--tokenizer", default=None,
+                       help="tokenizer checkpoint path or run name under --checkpoints (default: the config's "
+                            "train.tokenizer)")
     p.add_argument("--name", help="run name (default: the config's name)")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config overrides")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--device", default=None, help="cpu | cuda | cuda:N (default: cuda when present)")
     p.add_argument("--ddp", action="store_true", help="join the torchrun process group")
     p.add_argument("--max-minutes", type=float, default=None, help="stop (with a checkpoint) after this long")
-    p.add_argument("--runs", default=str(REPO_DIR / "runs"), help="full checkpoints and logs (git-ignored)")
-    p.add_argument("--checkpoints", default=str(EXPORT_DIR / "checkpoints"),
+    p.add_argument("--runs", default=str(RUNS_DIR), help="full checkpoints and logs (git-ignored)")
+    p.add_argument("--checkpoints", default=str(CHECKPOINTS_DIR),
                    help="small committed checkpoints (and where tokenizer run names are looked up)")
     return p
 
 
-def start(argv, doc: str, defaults: dict):
+def start(argv, doc: str, defaults: dict, tokenizer: bool = True):
     """Parse the command line, read the config (train block over `defaults`), set up device and seeds.
     Returns (args, config, rt, name)."""
-    args = parser(doc).parse_args(argv)
+    args = parser(doc, tokenizer).parse_args(argv)
     config = load_config(args.config, args.set)
     config["train"] = {**defaults, **config.get("train", {})}
-    if args.tokenizer:
+    if tokenizer and args.tokenizer:
         config["train"]["tokenizer"] = args.tokenizer
     rt = setup(args.ddp, args.threads, args.device)
     seed_everything(config["train"]["seed"] + rt.rank)
@@ -126,9 +134,21 @@ def autocast(precision: str, device) -> "torch.autocast | nullcontext":
     return torch.autocast(device_type=torch.device(device).type, dtype=torch.bfloat16)
 
 
+def learning_rate(step: int, train: dict, warm_from: int) -> float:
+    """Linear warm-up (again after a resume without optimizer state), then cosine to final_lr_fraction."""
+    base = train["lr"]
+    warm = train["warmup"] if warm_from == 0 else train["rewarm"]
+    if step - warm_from < warm:
+        return base * (step - warm_from + 1) / warm
+    progress = min(1.0, step / max(1, train["steps"]))
+    low = train["final_lr_fraction"]
+    return base * (low + (1 - low) * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
 def _step(model, task, micro: list[dict], rt: Runtime, precision: str = "fp32") -> dict:
     total = sum(int(b["count"]) for b in micro)
-    loss_sum, correct = 0.0, 0
+    names = getattr(task, "step_log", ACCURACY_LOG)
+    sums = dict.fromkeys(names, 0.0)
     for i, batch in enumerate(micro):
         last = i == len(micro) - 1
         sync = nullcontext() if (last or not rt.distributed) else model.no_sync()
@@ -136,9 +156,10 @@ def _step(model, task, micro: list[dict], rt: Runtime, precision: str = "fp32") 
             with autocast(precision, rt.device):
                 out = task.loss(model, batch)
             (out["loss"].float() / max(1, total)).backward()
-        loss_sum += out["loss"].item()
-        correct += int(out["correct"])
-    return {"loss": loss_sum / max(1, total), "accuracy": correct / max(1, total)}
+        for name, key in names.items():
+            value = out[key]
+            sums[name] += value.item() if torch.is_tensor(value) else float(value)
+    return {name: value / max(1, total) for name, value in sums.items()}
 
 
 def _time_up(max_minutes: float | None, t0: float, rt: Runtime) -> bool:
@@ -176,18 +197,18 @@ def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | No
         for group in optimizer.param_groups:
             group["lr"] = learning_rate(step, train, warm_from)
         optimizer.zero_grad(set_to_none=True)
-        stats = _step(model, task, task.sample(rng), rt, train["precision"])
+        stats = _step(model, task, task.sample(rng), rt, train.get("precision", "fp32"))  # vq has no key
         torch.nn.utils.clip_grad_norm_(model.parameters(), train["grad_clip"])
         optimizer.step()
         if step % 10 == 0 and rt.is_main:
-            bar.set_postfix(loss=f"{stats['loss']:.4f}", acc=f"{stats['accuracy']:.3f}")
+            bar.set_postfix({name: f"{value:.4f}" for name, value in stats.items()})
         if rt.is_main and ((step + 1) % train["val_every"] == 0 or step + 1 == train["steps"]):
             model.eval()
             with torch.no_grad():
                 val = task.validate(unwrap(model))
             model.train()
-            record = {"step": step + 1, "loss": stats["loss"], "accuracy": stats["accuracy"],
-                      "lr": optimizer.param_groups[0]["lr"], "minutes": (time.monotonic() - t0) / 60, **val}
+            record = {"step": step + 1, **stats, "lr": optimizer.param_groups[0]["lr"],
+                      "minutes": (time.monotonic() - t0) / 60, **val}
             with log_path.open("a") as f:
                 f.write(json.dumps(record) + "\n")
             bar.write(json.dumps(record))
@@ -203,4 +224,45 @@ def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | No
     ckpt.save(model, optimizer, train["steps"], config)
     path = ckpt.save_final(model, train["steps"], config, final_extra)
     print(f"[{name}] done: {path}")
+    return path
+
+
+class TokenTask:
+    """What the tasks over token caches (ar, masked, length) are built from; each adds describe, sample,
+    loss and validate."""
+
+    def __init__(self, model, train: dict, sets: dict[str, tokens.TokenSet], texts: dict[str, textcache.TextCache],
+                 device):
+        self.model, self.train, self.device = model, train, device
+        self.cfg = model.config
+        self.sets, self.texts = sets, texts
+
+
+@dataclass
+class Trainer:
+    """What tells the trainings on token caches apart (ar, masked, length); `main_for` runs one."""
+    kind: str                       # the final checkpoint's "kind"
+    config: type                    # the model config (a models.config.JsonConfig dataclass)
+    model: type                     # model(config)
+    task: type                      # a TokenTask subclass
+    defaults: dict                  # the train block's keys and their defaults
+    wants: Callable[[object], dict]  # config -> what the token cache's meta must say (columns, K, ...)
+
+
+def main_for(trainer: Trainer, argv: list[str] | None, doc: str) -> Path | None:
+    """The command line of a training on token caches: config, tokens and texts, task, loop."""
+    args, config, rt, name = start(argv, doc, trainer.defaults)
+    cfg = trainer.config.from_dict(config)
+    meta, sets, texts = load_inputs(args, config, rt)
+    wanted = trainer.wants(cfg)
+    if any(meta[key] != value for key, value in wanted.items()):
+        gives = ", ".join(f"{key}={meta[key]}" for key in wanted)
+        raise SystemExit(f"{name}: tokenizer {meta['tokenizer']} gives {gives}; the config wants "
+                         + ", ".join(f"{key}={value}" for key, value in wanted.items()))
+    model = trainer.model(cfg)
+    task = trainer.task(model, config["train"], sets, texts, rt.device)
+    special = {"special_tokens": cfg.special_tokens} if hasattr(cfg, "special_tokens") else {}
+    path = run(task, config, args, rt, name, {"kind": trainer.kind, **special, **config["train"]["inputs"],
+                                              "parameters": model.parameter_count()})
+    rt.close()
     return path

@@ -22,7 +22,6 @@ from ..models.attention import drop_text
 from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
 from . import loop
 from .textcache import TextCache
-from .tokens import TokenSet
 
 TRAIN_DEFAULTS = {**loop.DEFAULTS, "tokenizer": "vq_joint2d_c6", "temporal_share": 0.5, "random_share": 0.1,
                   "keep_share": 0.1, "cond_drop": 0.1, "length_buckets": 2, "val_batch": 128}
@@ -61,13 +60,7 @@ def mask_tokens(codes: torch.Tensor, lengths: torch.Tensor, cfg: MaskedConfig, t
     return inputs, chosen
 
 
-class MaskedTask:
-    def __init__(self, model: MaskedTransformer, train: dict, sets: dict[str, TokenSet],
-                 texts: dict[str, TextCache], device):
-        self.model, self.train, self.device = model, train, device
-        self.cfg = model.config
-        self.sets, self.texts = sets, texts
-
+class MaskedTask(loop.TokenTask):
     def describe(self) -> str:
         return (f"K={self.cfg.codebook_size} C={self.cfg.columns} train={len(self.sets['train'])} "
                 f"val={len(self.sets['val'])} maps, temporal_share={self.train['temporal_share']} "
@@ -126,21 +119,13 @@ class MaskedTask:
                 "val_loss_uncond": sums["loss_uncond"] / n}
 
 
+TRAINER = loop.Trainer("masked", MaskedConfig, MaskedTransformer, MaskedTask, TRAIN_DEFAULTS,
+                       lambda cfg: {"columns": cfg.columns, "codebook_size": cfg.codebook_size,
+                                    "max_tokens": cfg.max_tokens})
+
+
 def main(argv: list[str] | None = None) -> None:
-    args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS)
-    cfg = MaskedConfig.from_dict(config)
-    meta, sets, texts = loop.load_inputs(args, config, rt)
-    if (meta["columns"], meta["codebook_size"], meta["max_tokens"]) != (cfg.columns, cfg.codebook_size,
-                                                                        cfg.max_tokens):
-        raise SystemExit(f"{name}: tokenizer {meta['tokenizer']} gives {meta['columns']} columns, K="
-                         f"{meta['codebook_size']}, max {meta['max_tokens']} tokens; the config wants "
-                         f"{cfg.columns}, K={cfg.codebook_size}, {cfg.max_tokens}")
-    model = MaskedTransformer(cfg)
-    task = MaskedTask(model, config["train"], sets, texts, rt.device)
-    loop.run(task, config, args, rt, name,
-             {"kind": "masked", "special_tokens": cfg.special_tokens, **config["train"]["inputs"],
-              "parameters": model.parameter_count()})
-    rt.close()
+    loop.main_for(TRAINER, argv, __doc__)
 
 
 if __name__ == "__main__":

@@ -153,7 +153,11 @@ class Checkpointer:
                              f"start a new run with --name, or move that checkpoint away") from None
         if path.name != "full.pt":
             return int(state["step"]), False
-        optimizer.load_state_dict(state["optimizer"])
+        try:
+            optimizer.load_state_dict(state["optimizer"])
+        except ValueError as err:   # e.g. a tokenizer run saved before vq.py used loop.py's two AdamW groups
+            print(f"{path}: its optimizer state does not fit ({err}); resuming from its weights only")
+            return int(state["step"]), False
         torch.set_rng_state(state["rng"]["torch"])
         np.random.set_state(state["rng"]["numpy"])
         random.setstate(state["rng"]["python"])

@@ -121,7 +121,7 @@ def ensure(data: str | Path, split: str, encoder: Callable[[], tuple[EncodeFn, d
 
 
 def main(argv: list[str] | None = None) -> None:
-    from .vq import REPO_DIR
+    from ..paths import REPO_ROOT as REPO_DIR
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))

@@ -151,7 +151,7 @@ def load(data: str | Path, tokenizer: str, checkpoints: str | Path, splits=SPLIT
 
 
 def main(argv: list[str] | None = None) -> None:
-    from .vq import EXPORT_DIR, REPO_DIR
+    from ..paths import EXPORT_DIR, REPO_ROOT as REPO_DIR
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--tokenizer", required=True, help="checkpoint path or run name under --checkpoints")
