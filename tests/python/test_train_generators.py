@@ -302,6 +302,41 @@ def test_a_mismatched_tokenizer_is_refused(ws):
         _main(train_ar, ws, "ar_tiny", "vq_joint2d_c6_tiny", 2, ["--name", "ar_wrong"])
 
 
+def test_unknown_config_keys_are_refused_with_the_known_ones(ws, tmp_path):
+    raw = json.loads(config_path("masked_tiny").read_text())
+    bad = tmp_path / "masked_bad.json"
+    bad.write_text(json.dumps({**raw, "d_modle": 64, "train": {"temporal_shar": 0.5}}))
+    with pytest.raises(SystemExit, match=r"masked_bad.json: unknown key d_modle \(known: codebook_size, columns, "
+                                         r"d_model, .*train\)"):
+        train_masked.main(["--config", str(bad), "--data", str(ws["data"])])
+    bad.write_text(json.dumps({**raw, "train": {"temporal_shar": 0.5}}))
+    with pytest.raises(SystemExit, match=r"unknown key train.temporal_shar \(known: .*temporal_share, tokenizer, "):
+        train_masked.main(["--config", str(bad), "--data", str(ws["data"])])
+    with pytest.raises(SystemExit, match=r"--set train.corruptoin=0.2: unknown key train.corruptoin \(known: .*corruption"):
+        _main(train_ar, ws, "ar_tiny", "vq_conv2d_tiny", 2, ["train.corruptoin=0.2"])
+    with pytest.raises(SystemExit, match=r"--set hiden=8: unknown key hiden \(known: dropout, hidden, "):
+        _main(train_length, ws, "length_estimator_tiny", "vq_joint2d_c6_tiny", 2, ["hiden=8"])
+    for cls in (ARConfig, MaskedConfig, LengthConfig):
+        with pytest.raises(ValueError, match=f"{cls.__name__}: unknown key d_modle"):
+            cls.from_dict({"d_modle": 64})
+
+
+def test_every_committed_training_config_loads_strictly():
+    from motionscribe.models.vq import VQConfig
+    from motionscribe.train import vq as train_vq
+    from motionscribe.train.runtime import load_config
+
+    trainers = {"vq_": (VQConfig, train_vq), "ar_": (ARConfig, train_ar), "masked_joint2d": (MaskedConfig, train_masked),
+                "masked_tiny": (MaskedConfig, train_masked), "length_": (LengthConfig, train_length)}
+    seen = 0
+    for path in sorted(config_path("x").parent.glob("*.json")):
+        for prefix, (cls, module) in trainers.items():
+            if path.name.startswith(prefix):
+                cls.from_dict(load_config(path, [], loop.known_keys(cls, module.TRAIN_DEFAULTS)))
+                seen += 1
+    assert seen >= 15
+
+
 def test_resume_refuses_tokens_of_another_tokenizer_checkpoint(ws, tmp_path):
     small, runs = tmp_path / "small", tmp_path / "runs"
     small.mkdir()

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from motionscribe.data.store import write_dataset
+from motionscribe.models.vq import VQConfig
 from motionscribe.train import loop
 from motionscribe.train import vq as train_vq
 from motionscribe.train.runtime import load_config
@@ -69,6 +70,26 @@ def test_config_overrides_parse_json_values(tmp_path):
     path.write_text(json.dumps({"name": "x", "train": {"steps": 5}}))
     config = load_config(path, ["train.steps=7", "train.lr=0.001", "name=y"])
     assert config["train"]["steps"] == 7 and config["train"]["lr"] == 0.001 and config["name"] == "y"
+
+
+def test_unknown_keys_in_the_file_or_an_override_stop_the_run(tmp_path):
+    """A misspelt key would otherwise be a setting silently ignored: the message names it and the known ones."""
+    raw = json.loads((EXPORT / "configs" / "vq_conv2d_tiny.json").read_text())
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**raw, "train": {"stpes": 5, "_why": "notes are fine"}}))
+    with pytest.raises(SystemExit, match=r"bad.json: unknown key train.stpes \(known: batch, .*steps, .*window\)"):
+        train_vq.main(["--config", str(bad), "--data", str(tmp_path / "none")])
+    bad.write_text(json.dumps({**raw, "codebook_sise": 64}))
+    with pytest.raises(SystemExit, match=r"bad.json: unknown key codebook_sise \(known: code_dim, codebook_size, "):
+        train_vq.main(["--config", str(bad), "--data", str(tmp_path / "none")])
+    with pytest.raises(ValueError, match="VQConfig: unknown key codebook_sise"):
+        VQConfig.from_dict({**raw, "codebook_sise": 64})
+    with pytest.raises(SystemExit, match=r"--set train.stpes=3: unknown key train.stpes \(known: batch, "):
+        _run(tmp_path, 3, ["train.stpes=3"])
+    with pytest.raises(SystemExit, match=r"--set trian.steps=3: unknown key trian.steps \(known: .*train"):
+        _run(tmp_path, 3, ["trian.steps=3"])
+    with pytest.raises(SystemExit, match=r"unknown key train.precision"):   # tokenizers train in fp32 only
+        _run(tmp_path, 3, ["train.precision=\"bf16\""])
 
 
 def test_a_finished_run_resumes_from_its_final_checkpoint_alone(tmp_path):

@@ -1,5 +1,6 @@
-"""The step loop every training shares (vq.py, ar.py, masked.py, length.py): command line, AdamW,
-warm-up + cosine schedule, tqdm progress, validation log, checkpoints, time budget and resume.
+"""The step loop every training shares (vq.py, ar.py, masked.py, length.py): command line, strict
+config keys, AdamW, warm-up + cosine schedule, tqdm progress, validation log, checkpoints, time budget
+and resume.
 
 A trainer hands `run` a task object with
     model                     the (unwrapped) network
@@ -17,6 +18,7 @@ changes nothing but the padding.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import random
@@ -63,11 +65,17 @@ def parser(doc: str, tokenizer: bool = True) -> argparse.ArgumentParser:
     return p
 
 
-def start(argv, doc: str, defaults: dict, tokenizer: bool = True):
-    """Parse the command line, read the config (train block over `defaults`), set up device and seeds.
-    Returns (args, config, rt, name)."""
+def known_keys(config_class: type, defaults: dict) -> dict[str, set[str]]:
+    """The keys a training config may hold: the model config's fields and "train" at the top level, the
+    trainer's defaults in the train block (keys starting with "_" are notes, allowed anywhere)."""
+    return {"": {f.name for f in dataclasses.fields(config_class)} | {"train"}, "train": set(defaults)}
+
+
+def start(argv, doc: str, defaults: dict, config_class: type, tokenizer: bool = True):
+    """Parse the command line, read the config (train block over `defaults`; a key neither the model
+    config nor the trainer knows stops the run), set up device and seeds. Returns (args, config, rt, name)."""
     args = parser(doc, tokenizer).parse_args(argv)
-    config = load_config(args.config, args.set)
+    config = load_config(args.config, args.set, known_keys(config_class, defaults))
     config["train"] = {**defaults, **config.get("train", {})}
     if tokenizer and args.tokenizer:
         config["train"]["tokenizer"] = args.tokenizer
@@ -251,7 +259,7 @@ class Trainer:
 
 def main_for(trainer: Trainer, argv: list[str] | None, doc: str) -> Path | None:
     """The command line of a training on token caches: config, tokens and texts, task, loop."""
-    args, config, rt, name = start(argv, doc, trainer.defaults)
+    args, config, rt, name = start(argv, doc, trainer.defaults, trainer.config)
     cfg = trainer.config.from_dict(config)
     meta, sets, texts = load_inputs(args, config, rt)
     wanted = trainer.wants(cfg)

@@ -80,11 +80,19 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def load_config(path: str | Path, overrides: list[str] | None = None) -> dict:
-    """A JSON config with `key.sub=value` overrides from the command line (values parsed as JSON)."""
+def load_config(path: str | Path, overrides: list[str] | None = None,
+                known: dict[str, set[str]] | None = None) -> dict:
+    """A JSON config with `key.sub=value` overrides from the command line (values parsed as JSON).
+    `known` maps each checked block ("" the top level, "train", ...) to its keys: any other key, in the
+    file or an override, stops with a message naming it (keys starting with "_" are notes)."""
     config = json.loads(Path(path).read_text())
+    for block in known or {}:
+        for key in (config if block == "" else config.get(block, {})):
+            _check_key(f"{block}.{key}" if block else key, known, str(path))
     for item in overrides or []:
         key, _, raw = item.partition("=")
+        if known:
+            _check_key(key, known, f"--set {item}")
         try:
             value = json.loads(raw)
         except json.JSONDecodeError:
@@ -95,6 +103,14 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> dict:
             node = node.setdefault(part, {})
         node[leaf] = value
     return config
+
+
+def _check_key(key: str, known: dict[str, set[str]], where: str) -> None:
+    block, _, leaf = key.rpartition(".")
+    if leaf.startswith("_") or leaf in known.get(block, ()):
+        return
+    names = known.get(block, known.get("", set()))
+    raise SystemExit(f"{where}: unknown key {key} (known: {', '.join(sorted(names))})")
 
 
 def unwrap(model: torch.nn.Module) -> torch.nn.Module:

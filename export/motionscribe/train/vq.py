@@ -74,7 +74,7 @@ class VQTask:
 
 
 def main(argv: list[str] | None = None) -> None:
-    args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS, tokenizer=False)
+    args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS, VQConfig, tokenizer=False)
     task = VQTask(config, config["train"], args.data, rt.device)
     loop.run(task, config, args, rt, name, {"downsample": DOWNSAMPLE})
     rt.close()
