@@ -14,7 +14,7 @@ from motionscribe import batched_sampling, checkpoints, sampling, step_functions
 from motionscribe.data.captions import article, load_bank
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.store import write_dataset
-from motionscribe.eval import generation, generation_tables, generators, paraphrase, retrieval, text_features
+from motionscribe.eval import generation, generation_rows, generation_tables, generators, paraphrase, retrieval, text_features
 from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.models import config_path
 from motionscribe.models.ar.transformer import ARConfig, ARTransformer
@@ -255,9 +255,9 @@ def test_generators_give_motions_of_the_asked_length_and_a_seed_repeats(ws, kind
 
 def test_reconstruction_rows_score_the_real_motions_through_the_tokens(ws):
     spec = {"kind": "reconstruction", "title": "reconstruction", "tokenizer": str(ws["paths"]["vq_joint2d_c6_tiny"])}
-    row = generation.build_row("recon", spec, text=ws["text"], data=ws["data"], batch_size=2)
+    row = generation_rows.build_row("recon", spec, text=ws["text"], data=ws["data"], batch_size=2)
     assert row.generate is None and row.info["tokenizer_step"] is not None
-    assert "what these tokens keep" in generation.describe(row)
+    assert "what these tokens keep" in generation_rows.describe(row)
     motion = np.random.default_rng(0).normal(size=(13, 18, 2)).astype(np.float32)
     out = row.transform(motion)
     assert out.shape == motion.shape                     # 13 frames in, 13 out (4 tokens decoded, then cut)
@@ -340,6 +340,9 @@ def test_results_file_records_rows_breakdown_timing_and_paraphrases(results):
     para = doc["paraphrase"]
     assert para["prompts"] == 72 and len(para["contents"]) == 24 and para["real_test_motions"]["count"] == 8
     assert para["canonical_captions"]["walk"] == "A person walks forward."
+    for row in (real, ar, masked := next(r for r in doc["rows"] if r["key"] == "masked")):
+        assert row["auto_duration"]["motions"] == 8 and 0 <= row["auto_duration"]["under_1s"] <= 1
+    assert "auto_duration" not in recon and set(doc["auto_duration"]["shortest_real_seconds"]) == set(CONTENTS)
 
 
 def test_tables_render_from_the_results_file(results, tmp_path):
@@ -347,7 +350,7 @@ def test_tables_render_from_the_results_file(results, tmp_path):
     assert table == generation_tables.generation_markdown(path)
     for needle in ("| real motions |", "| AR (conv1d tokens) |", "| masked (joint2d tokens) |",
                    "| retrieval baseline |", "| reconstruction (joint2d tokens) |",
-                   "### Top-3 R-precision by content", "| wave-left-hand |",
+                   "### Top-3 R-precision by content", "| wave-left-hand |", "### Auto-duration lengths",
                    "### Generation time", "### Paraphrase generalisation", "ceiling"):
         assert needle in table, needle
     fid = doc["rows"][1]["metrics"]["fid"]
@@ -465,12 +468,12 @@ def test_the_tokenizer_is_the_one_the_generator_was_trained_on(ws, tmp_path):
                  "train": {"inputs": {"tokenizer_sha256": sha256_file(run / "latest.pt")}}}
     path = _save(tmp_path / "ar.pt", ARTransformer(ARConfig.from_dict(ar_config)), ar_config)
     spec = {"kind": "autoregressive", "checkpoint": str(path), "tokenizer": str(run)}
-    row = generation.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2)
+    row = generation_rows.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2)
     assert row.info["tokenizer"].endswith("latest.pt") and row.info["tokenizer_step"] == 5
     (run / "latest.pt").unlink()
     with pytest.raises(SystemExit, match="trained on"):
-        generation.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2)
-    row = generation.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2, check_sha=False)
+        generation_rows.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2)
+    row = generation_rows.build_row("ar", spec, text=ws["text"], data=ws["data"], batch_size=2, check_sha=False)
     assert row.info["tokenizer"].endswith("final.pt")
 
 

@@ -19,30 +19,23 @@ import os
 import platform
 import statistics
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import torch
 
-from ..models import config_path
-from ..sampling import SamplerSettings
+from ..paths import EXPORT_DIR, REPO_ROOT, RESULTS_DIR
 from ..train.runtime import load_config
 from ..train.textcache import TextCache, cache_dir
-from ..checksum import sha256_file
 from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
-from ..batched_sampling import ARSampler, MaskedSampler
-from ..checkpoints import (candidates, check_pair, load_ar, load_length_estimator, load_masked, load_tokenizer,
-                           trained_on)
-from .generators import Timer, TokenGenerator, frames_to_tokens
-from .retrieval import NearestCaptionRetrieval, retrieval_index
-from .text_features import TextFeatures
+from .durations import SHORT_SECONDS, auto_duration_row, dataset_shortest, duration_summary
+from .generation_rows import MissingInput, Row, build_row, describe, relative, resolve
+from .generators import TokenGenerator, frames_to_tokens
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
-from .reconstruction import round_trip
 from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
-from ..paths import EXPORT_DIR, REPO_ROOT, RESULTS_DIR
+from .text_features import TextFeatures
 
 DEFAULT_CONFIG = EXPORT_DIR / "configs" / "generation_eval.json"
 DEFAULT_PROTOCOL = EXPORT_DIR / "configs" / "eval_protocol.json"
@@ -55,169 +48,17 @@ PARAPHRASE_DEFINITION = (
     "distance) with the evaluator text features of one canonical caption per content ('A person <the "
     "content's first phrase in configs/data_captions.json>.'); top-k accuracy is the share of prompts whose "
     "intended content is among the k nearest (other contents at the same distance rank first), mean and 95% "
-    "interval over the paraphrase repeats. Generators run with automatic duration (AR: end token; masked: "
-    "length estimator); retrieval returns the whole nearest-caption train motion. Ceiling: the real test "
+    "interval over the paraphrase repeats. Generators run with automatic duration (contracts/README.md, "
+    "'Auto duration'); retrieval returns the whole nearest-caption train motion. Ceiling: the real test "
     "motions classified against their own content labels; 'paraphrase text': the evaluator's text features "
     "of the paraphrases themselves, classified the same way.")
 
+AUTO_DURATION_DEFINITION = (
+    "Each test motion's first caption, generated once with automatic duration as the app runs it "
+    "(contracts/README.md, 'Auto duration'; seed 11). 'under 1 s' is the share of those motions shorter than "
+    "1 s; 'where no real clip is' counts only motions whose content has no real clip (any split) under 1 s, "
+    "so a short motion there is a fault (goal: none). Real row: the test motions themselves.")
 
-def resolve(path: str | Path) -> Path:
-    """Config paths are relative to export/."""
-    path = Path(path)
-    return path if path.is_absolute() else EXPORT_DIR / path
-
-
-def relative(path: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
-
-
-class MissingInput(Exception):
-    pass
-
-
-@dataclass
-class Row:
-    key: str
-    spec: dict
-    generate: Callable | None = None          # protocol.Generator; None for the real motions
-    info: dict = field(default_factory=dict)
-    transform: Callable | None = None         # reconstruction rows: real motion -> tokenizer round trip
-
-    @property
-    def timer(self) -> Timer | None:
-        return getattr(self.generate, "timer", None)
-
-
-# --- building rows ----------------------------------------------------------------------------------------
-
-def _existing(spec: dict, keys: tuple[str, ...]) -> dict[str, Path]:
-    paths = {k: resolve(spec[k]) for k in keys if spec.get(k)}
-    missing = [relative(p) for p in paths.values() if not p.exists()]
-    if missing:
-        raise MissingInput(", ".join(missing))
-    return paths
-
-
-def resolve_tokenizer(ref: str, trained_sha: str | None) -> Path:
-    """A tokenizer checkpoint (.pt), or a run folder whose final.pt / latest.pt are the candidates. Where the
-    generator recorded the sha256 of the tokenizer its tokens came from, the candidate with that sha256 wins
-    (build_row's check_pair refuses any other: a retrained tokenizer's codes mean something else)."""
-    places = candidates(resolve(ref))
-    existing = [c for c in places if c.exists()]
-    if not existing:
-        raise MissingInput(" or ".join(relative(c) for c in places))
-    return next((c for c in existing if trained_sha and sha256_file(c) == trained_sha), existing[0])
-
-
-def _random_tokenizer(ref: str):
-    from ..models.vq import build_tokenizer
-
-    name = Path(ref).parent.name if Path(ref).suffix == ".pt" else Path(ref).name
-    return build_tokenizer(json.loads(config_path(name).read_text())).eval(), {"step": 0}
-
-
-def _generator_info(spec: dict, paths: dict, state: dict, model, tok_state: dict, settings: SamplerSettings) -> dict:
-    info = {"kind": spec["kind"], "checkpoint": relative(paths.get("checkpoint", Path("random-init"))),
-            "step": int(state.get("step", 0)), "parameters": int(model.parameter_count()),
-            "tokenizer": relative(paths.get("tokenizer", Path("random-init"))),
-            "tokenizer_step": int(tok_state.get("step", 0)), "duration": spec.get("duration", "fixed"),
-            "sampling": asdict(settings)}
-    info["sampling"].pop("steps" if spec["kind"] == "autoregressive" else "min_length_quantile")
-    if spec["kind"] == "autoregressive":
-        info["step_module"] = spec.get("step", "text_cached")
-    return info
-
-
-def _random_generator(kind: str, name: str):
-    if kind == "autoregressive":
-        from ..models.ar.transformer import ARConfig, ARTransformer
-
-        model = ARTransformer(ARConfig.load(config_path(name)))
-    else:
-        from ..models.mask_transformer.transformer import MaskedConfig, MaskedTransformer
-
-        model = MaskedTransformer(MaskedConfig.load(config_path(name)))
-    from ..models.length_estimator import LengthConfig, LengthEstimator
-
-    return model.eval(), LengthEstimator(LengthConfig.load(config_path("length_estimator"))).eval()
-
-
-def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_size: int,
-              check_sha: bool = True, random_init: bool = False) -> Row:
-    """A row from its config entry. random_init builds the networks from their configs (for --estimate
-    before the checkpoints exist)."""
-    kind = spec["kind"]
-    if kind == "real":
-        return Row(key, spec)
-    if kind == "retrieval":
-        from ..data.dataset import MotionDataset
-
-        split = spec.get("split", "train")
-        index = retrieval_index(MotionDataset(data, split), text)
-        return Row(key, spec, NearestCaptionRetrieval(index, text),
-                   {"kind": kind, "split": split, "captions": len(index.captions),
-                    "items": sum(len(i) for i in index.items)})
-    if kind == "reconstruction":                  # never timed, so never built with random_init (estimate)
-        path = resolve_tokenizer(spec["tokenizer"], None)
-        tokenizer, tok_state = load_tokenizer(path)
-        return Row(key, spec, info={"kind": kind, "tokenizer": relative(path), "tokenizer_step": tok_state.get("step")},
-                   transform=lambda motion: round_trip(tokenizer, motion))
-    if kind not in ("autoregressive", "masked"):
-        raise SystemExit(f"{key}: unknown row kind {kind!r}")
-    settings = SamplerSettings.from_defaults(spec.get("sampling", {}))
-    if random_init:
-        paths, state = {}, {}
-        model, lengths = _random_generator(kind, Path(spec["checkpoint"]).parent.name)
-        tokenizer, tok_state = _random_tokenizer(spec["tokenizer"])
-    else:
-        with_lengths = kind == "masked" or "length_estimator" in spec     # AR: its auto-duration floor
-        paths = _existing(spec, ("checkpoint",) + (("length_estimator",) if with_lengths else ()))
-        model, state = (load_ar if kind == "autoregressive" else load_masked)(paths["checkpoint"])
-        lengths = load_length_estimator(paths["length_estimator"])[0] if with_lengths else None
-        paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_on(state))
-        tokenizer, tok_state = load_tokenizer(paths["tokenizer"])
-    tokenizer_path = paths.get("tokenizer", Path(spec["tokenizer"]))
-    sha = sha256_file(tokenizer_path) if check_sha and state else None
-    check_pair(tokenizer, state or model, kind=kind, tokenizer_sha256=sha, generator_name=key,
-               tokenizer_name=f"tokenizer {relative(tokenizer_path)}", sha_hint="; pass --allow-tokenizer-mismatch to run anyway")
-    if kind == "autoregressive":
-        sampler = ARSampler(model, settings, spec.get("step", "text_cached"), lengths)
-    else:
-        sampler = MaskedSampler(model, settings, lengths)
-    info = _generator_info(spec, paths, state, model, tok_state, settings)
-    if lengths is not None:
-        info["length_estimator"] = relative(paths.get("length_estimator", Path("random-init")))
-    generate = TokenGenerator(sampler, tokenizer, text, model.config.max_tokens, batch_size,
-                              spec.get("duration", "fixed"))
-    return Row(key, spec, generate, info)
-
-
-def describe(row: Row) -> str:
-    info = row.info
-    if row.spec["kind"] == "real":
-        return "the real test motions, each with one of its own captions (the ceiling)"
-    if row.spec["kind"] == "reconstruction":
-        return (f"the real test motions through `{info['tokenizer']}` (step {info['tokenizer_step']}): encoded, "
-                f"quantised and decoded: what these tokens keep of the real motions (a generator over them "
-                f"writes its motions in them)")
-    if row.spec["kind"] == "retrieval":
-        return (f"non-learned baseline: the {info['split']} motion whose caption is nearest (MiniLM sentence "
-                f"cosine) to the prompt, cut to the requested length ({info['captions']} distinct captions)")
-    s = info["sampling"]
-    parts = [f"temperature {s['temperature']}", f"top-k {s['top_k'] or 'off'}",
-             f"top-p {s['top_p'] if s['top_p'] < 1 else 'off'}", f"guidance {s['guidance_scale']}"]
-    if "steps" in s:
-        parts.append(f"{s['steps']} steps")
-    duration = ("the real motion's length in tokens" if info["duration"] == "fixed"
-                else "automatic duration")
-    return (f"`{info['checkpoint']}` (step {info['step']}, {info['parameters'] / 1e6:.2f} M parameters) over "
-            f"`{info['tokenizer']}` tokens (step {info['tokenizer_step']}); {duration}; {', '.join(parts)}")
-
-
-# --- measuring --------------------------------------------------------------------------------------------
 
 def protocol_config(config: dict, base: Path = DEFAULT_PROTOCOL) -> ProtocolConfig:
     defaults = json.loads(Path(base).read_text()).get("protocol", {})
@@ -331,6 +172,8 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
     text_ranks = classifier.texts(prompts.texts, prompts.labels)
     single_runs = int(config.get("timing", {}).get("single_prompt_runs", 0))
     median_frames = int(np.median(test.lengths))
+    shortest, fps = dataset_shortest(data)
+    first_captions = [captions[0] for captions in test.captions]
 
     results, skipped = [], {}
     for key, spec in config["rows"].items():
@@ -358,6 +201,9 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
             if single_runs:
                 timing["single_prompt"] = single_prompt_latency(row, test.captions[0][0], median_frames, single_runs)
             entry["timing"] = timing
+            entry["auto_duration"] = auto_duration_row(row.generate, first_captions, contents, shortest, fps)
+        elif row.transform is None:
+            entry["auto_duration"] = duration_summary(test.lengths, contents, shortest, fps)
         results.append(entry)
         m = metrics
         log(f"[generation] {key}: top1 {m['r_precision_top1']['mean']:.3f} top3 {m['r_precision_top3']['mean']:.3f} "
@@ -376,6 +222,8 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
         "generations_per_generator": planned_generations(protocol, len(test.motions), para, len(prompts.texts)),
         "rows": [r["key"] for r in results],
     }
+    document["auto_duration"] = {"definition": AUTO_DURATION_DEFINITION, "short_seconds": SHORT_SECONDS, "fps": fps,
+                                  "shortest_real_seconds": {c: n / fps for c, n in sorted(shortest.items())}}
     document["paraphrase"] = {
         "definition": PARAPHRASE_DEFINITION, "file": relative(resolve(para.get("file", "configs/paraphrases.json"))),
         "prompts": len(prompts.texts), "repeats": para.get("repeats", 3), "duration": para.get("duration", "auto"),

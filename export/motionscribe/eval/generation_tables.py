@@ -67,6 +67,19 @@ def paraphrase_content_table(document: dict) -> str:
     return "\n".join(lines)
 
 
+def auto_duration_table(document: dict) -> str:
+    """Share of auto-duration motions under 1 s per row (results files from before the check have none)."""
+    rows = [row for row in document["rows"] if "auto_duration" in row]
+    lines = ["| row | motions | under 1 s | under 1 s where no real clip of the content is | median s | shortest s |",
+             "|---|---|---|---|---|---|"]
+    for row in rows:
+        a = row["auto_duration"]
+        lines.append(f"| {row['name']} | {a['motions']} | {a['under_1s']:.3f} ({a['under_1s_count']}) | "
+                     f"{a['under_1s_where_no_real_clip_is']:.3f} ({a['under_1s_where_no_real_clip_is_count']} of "
+                     f"{a['motions_where_no_real_clip_is']}) | {a['median_seconds']:.2f} | {a['min_seconds']:.2f} |")
+    return "\n".join(lines)
+
+
 def generation_markdown(path: Path) -> str:
     document = json.loads(Path(path).read_text())
     protocol, evaluator, run = document["protocol"], document["evaluator"], document["run"]
@@ -101,7 +114,13 @@ def generation_markdown(path: Path) -> str:
               "Wall time of the protocol's generate calls (text features, sampling, decoding to motion) divided by "
               "the motions they returned; the batch-1 column times one prompt of median length.", "",
               timing_table(document), "",
-              "### Paraphrase generalisation", "",
+              ]
+    if "auto_duration" in document:
+        short = {c: s for c, s in document["auto_duration"]["shortest_real_seconds"].items() if s < 1}
+        parts += ["### Auto-duration lengths", "", document["auto_duration"]["definition"], "",
+                  "Contents with a real clip under 1 s: " + ", ".join(f"{c} ({s:.2f} s)" for c, s in short.items())
+                  + ".", "", auto_duration_table(document), ""]
+    parts += ["### Paraphrase generalisation", "",
               f"{para['prompts']} held-out paraphrased prompts (`{para['file']}`), {para['repeats']} repeats. "
               f"{para['definition']}", "",
               paraphrase_table(document), "",

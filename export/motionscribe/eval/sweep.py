@@ -28,7 +28,8 @@ import torch
 from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR, repo_relative
 from ..train.runtime import load_config
 from .data import DEFAULT_DATA_DIR, load_split
-from .generation import DEFAULT_CONFIG, build_row, protocol_config, text_features
+from .generation import DEFAULT_CONFIG, protocol_config, text_features
+from .generation_rows import build_row
 from .protocol import EvalSet, FeatureCache, evaluate_row, write_results
 
 DEFAULT_SWEEP = CONFIG_DIR / "sampling_sweep.json"

@@ -1,0 +1,84 @@
+"""Auto duration as the app runs it: how long the motions a generator times for itself are, beside the real
+clips of the same content.
+
+A generator's auto-duration motion under 1 s is a fault where no real clip of its content is that short
+(a bow or a greeting takes seconds); contents with real clips under 1 s (a dash, a quick wave) may have
+short motions. Each test motion's first caption is generated once, with automatic duration.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Sequence
+
+import numpy as np
+
+from .generators import TokenGenerator
+
+SHORT_SECONDS = 1.0
+
+
+@contextmanager
+def auto_duration(generate):
+    """A TokenGenerator switched to automatic duration for the block (other generators take lengths=None)."""
+    if not isinstance(generate, TokenGenerator):
+        yield generate
+        return
+    old, generate.duration = generate.duration, "auto"
+    try:
+        yield generate
+    finally:
+        generate.duration = old
+
+
+def dataset_shortest(data) -> tuple[dict[str, int], float]:
+    """Frames of the shortest real clip of each content over every split, and the data's frame rate."""
+    from ..data.dataset import MotionDataset
+
+    lengths, contents, fps = [], [], 0.0
+    for split in ("train", "val", "test"):
+        ds = MotionDataset(data, split)
+        fps = ds.fps
+        lengths += [ds.length(i) for i in range(len(ds))]
+        contents += [ds.labels(i)[0] for i in range(len(ds))]
+    return shortest_by_content(lengths, contents), fps
+
+
+def shortest_by_content(lengths: Sequence[int], contents: Sequence[str]) -> dict[str, int]:
+    """Frames of the shortest real clip of each content."""
+    shortest: dict[str, int] = {}
+    for n, content in zip(lengths, contents):
+        shortest[content] = min(int(n), shortest.get(content, int(n)))
+    return shortest
+
+
+def duration_summary(frames: Sequence[int], contents: Sequence[str], shortest: dict[str, int], fps: float) -> dict:
+    """Shares of motions under SHORT_SECONDS: all of them, and those whose content has no real clip that short."""
+    seconds = np.asarray(frames, np.float64) / fps
+    contents = np.asarray(contents)
+    short = seconds < SHORT_SECONDS
+    never_short = np.array([shortest[c] / fps >= SHORT_SECONDS for c in contents])
+    by_content = {}
+    for c in sorted(set(contents.tolist())):
+        pick = contents == c
+        by_content[c] = {"motions": int(pick.sum()), "under_1s": float(short[pick].mean()),
+                         "median_seconds": float(np.median(seconds[pick])), "min_seconds": float(seconds[pick].min()),
+                         "shortest_real_seconds": shortest[c] / fps}
+    return {
+        "motions": int(len(seconds)),
+        "under_1s": float(short.mean()),
+        "under_1s_count": int(short.sum()),
+        "under_1s_where_no_real_clip_is": float(short[never_short].mean()) if never_short.any() else 0.0,
+        "under_1s_where_no_real_clip_is_count": int(short[never_short].sum()),
+        "motions_where_no_real_clip_is": int(never_short.sum()),
+        "median_seconds": float(np.median(seconds)),
+        "min_seconds": float(seconds.min()),
+        "by_content": by_content,
+    }
+
+
+def auto_duration_row(generate, captions: Sequence[str], contents: Sequence[str],
+                      shortest: dict[str, int], fps: float, seed: int = 11) -> dict:
+    """One auto-duration generation per caption, summarised by duration_summary."""
+    with auto_duration(generate):
+        motions = generate(list(captions), None, np.random.default_rng(seed))
+    return {"seed": seed, **duration_summary([len(m) for m in motions], contents, shortest, fps)}
