@@ -40,6 +40,18 @@ def _row(text, i):
     return states[i:i + 1, :n].numpy(), mask[i:i + 1, :n].numpy(), sentence[i:i + 1]
 
 
+def _estimated(estimator, sentence):
+    with torch.no_grad():
+        return estimator(torch.from_numpy(sentence))["length_logits"][0].numpy()
+
+
+def _batched(sampler, text, duration):
+    """The sampler's output for all rows, and each row's (seed, its text, fixed token count or None)."""
+    n_tokens = LENGTHS if duration == "fixed" else None
+    rows = [(seed, _row(text, i), None if n_tokens is None else n_tokens[i]) for i, seed in enumerate(SEEDS)]
+    return sampler(*text, n_tokens, SEEDS), rows
+
+
 @pytest.fixture(scope="module")
 def ar():
     torch.manual_seed(1)
@@ -70,24 +82,20 @@ AR_SETTINGS = [SamplerSettings(), SamplerSettings(guidance_scale=2.5, top_p=0.9)
 @pytest.mark.parametrize("duration", ["fixed", "auto"])
 def test_batched_autoregressive_writes_the_contract_codes_on_the_same_seeds(ar, length_estimator, text, settings,
                                                                              duration):
-    n_tokens = LENGTHS if duration == "fixed" else None
     sampler = batched_sampling.ARSampler(ar, settings, length_estimator=length_estimator)
-    batched = sampler(*text, n_tokens, SEEDS)
-    step = ARStep(ar)
+    batched, rows = _batched(sampler, text, duration)
     floors = sampler.floors(text[2], len(SEEDS))
-    for i, seed in enumerate(SEEDS):
-        states, mask, sentence = _row(text, i)
+    step = ARStep(ar)
+    for i, (seed, (states, mask, sentence), n) in enumerate(rows):
         fn = step_functions.TorchAutoregressiveStep(step, ARTextKV(ar), states, mask, settings.guidance_scale != 1)
-        with torch.no_grad():
-            logits = length_estimator(torch.from_numpy(sentence))["length_logits"][0].numpy()
-        floor = sampling.min_auto_tokens(logits, settings.min_length_quantile, ar.config.max_tokens)
+        floor = sampling.min_auto_tokens(_estimated(length_estimator, sentence), settings.min_length_quantile,
+                                         ar.config.max_tokens)
         assert floor == int(floors[i])
         want = sampling.generate_autoregressive(fn, special_tokens=ar.config.special_tokens,
                                                 max_tokens=ar.config.max_tokens, seed=seed, settings=settings,
-                                                n_tokens=None if n_tokens is None else n_tokens[i],
-                                                min_tokens=floor)
+                                                n_tokens=n, min_tokens=floor)
         assert batched[i].tolist() == want, f"row {i} (seed {seed})"
-        assert len(want) == n_tokens[i] if n_tokens else len(want) >= floor
+        assert len(want) == n if n else len(want) >= floor
 
 
 MASKED_SETTINGS = [SamplerSettings(steps=4), SamplerSettings(steps=5, guidance_scale=2.0, top_k=13),
@@ -99,18 +107,11 @@ MASKED_SETTINGS = [SamplerSettings(steps=4), SamplerSettings(steps=5, guidance_s
 @pytest.mark.parametrize("duration", ["fixed", "auto"])
 def test_batched_masked_writes_the_contract_maps_on_the_same_seeds(masked, length_estimator, text, settings,
                                                                    duration):
-    n_tokens = LENGTHS if duration == "fixed" else None
     sampler = batched_sampling.MaskedSampler(masked, settings, length_estimator)
-    batched = sampler(*text, n_tokens, SEEDS)
+    batched, rows = _batched(sampler, text, duration)
     cfg = masked.config
-    for i, seed in enumerate(SEEDS):
-        states, mask, sentence = _row(text, i)
-        if n_tokens is None:
-            with torch.no_grad():
-                logits = length_estimator(torch.from_numpy(sentence))["length_logits"][0].numpy()
-            n = sampling.auto_length(logits, cfg.max_tokens)
-        else:
-            n = n_tokens[i]
+    for i, (seed, (states, mask, sentence), n) in enumerate(rows):
+        n = n or sampling.auto_length(_estimated(length_estimator, sentence), cfg.max_tokens)
         fn = step_functions.TorchMaskedModel(masked, states, mask, settings.guidance_scale != 1)
         want = sampling.generate_masked(fn, n_tokens=n, columns=cfg.columns, codebook_size=cfg.codebook_size,
                                         special_tokens=cfg.special_tokens, seed=seed, settings=settings)

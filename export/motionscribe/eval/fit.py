@@ -19,7 +19,7 @@ import torch
 from ..train import ar as train_ar
 from ..train import masked as train_masked
 from ..train import textcache, tokens
-from ..paths import EXPORT_DIR, REPO_ROOT as REPO_DIR
+from ..paths import CHECKPOINTS_DIR, DEFAULT_DATA_DIR, RESULTS_DIR
 from ..checkpoints import check_pair, load_generator
 
 TASKS = {
@@ -56,10 +56,10 @@ def fit_report(path: str | Path, data: str | Path, checkpoints: str | Path) -> t
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("checkpoint", nargs="+")
-    p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))
-    p.add_argument("--checkpoints", default=str(EXPORT_DIR / "checkpoints"),
+    p.add_argument("--data", default=str(DEFAULT_DATA_DIR))
+    p.add_argument("--checkpoints", default=str(CHECKPOINTS_DIR),
                    help="where the tokenizers the generators name are looked up")
-    p.add_argument("--out", default=str(EXPORT_DIR / "results" / "fit.json"))
+    p.add_argument("--out", default=str(RESULTS_DIR / "fit.json"))
     p.add_argument("--threads", type=int, default=1)
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)

@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 import torch
 
-from ..paths import EXPORT_DIR, REPO_ROOT, RESULTS_DIR
+from ..paths import CONFIG_DIR, EXPORT_DIR, REPO_ROOT, RESULTS_DIR
 from ..train.runtime import load_config
 from ..train.textcache import TextCache, cache_dir
 from ..train.tokens import MAX_FRAMES
@@ -37,8 +37,8 @@ from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
 from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
 from .text_features import TextFeatures
 
-DEFAULT_CONFIG = EXPORT_DIR / "configs" / "generation_eval.json"
-DEFAULT_PROTOCOL = EXPORT_DIR / "configs" / "eval_protocol.json"
+DEFAULT_CONFIG = CONFIG_DIR / "generation_eval.json"
+DEFAULT_PROTOCOL = CONFIG_DIR / "eval_protocol.json"
 DEFAULT_OUT = RESULTS_DIR / "generation.json"
 DEFAULT_TABLE = REPO_ROOT / "docs" / "results" / "generation.md"
 TEXT_SPLITS = ("train", "val", "test")

@@ -11,7 +11,7 @@ from ..batched_sampling import ARSampler, MaskedSampler
 from ..checkpoints import candidates, check_pair, load_ar, load_length_estimator, load_masked, load_tokenizer, trained_on
 from ..checksum import sha256_file
 from ..models import config_path
-from ..paths import EXPORT_DIR, REPO_ROOT
+from ..paths import EXPORT_DIR, repo_relative as relative
 from ..sampling import SamplerSettings
 from .generators import Timer, TokenGenerator
 from .reconstruction import round_trip
@@ -23,13 +23,6 @@ def resolve(path: str | Path) -> Path:
     """Config paths are relative to export/."""
     path = Path(path)
     return path if path.is_absolute() else EXPORT_DIR / path
-
-
-def relative(path: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(REPO_ROOT))
-    except ValueError:
-        return str(path)
 
 
 class MissingInput(Exception):

@@ -121,10 +121,10 @@ def ensure(data: str | Path, split: str, encoder: Callable[[], tuple[EncodeFn, d
 
 
 def main(argv: list[str] | None = None) -> None:
-    from ..paths import REPO_ROOT as REPO_DIR
+    from ..paths import DEFAULT_DATA_DIR
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))
+    p.add_argument("--data", default=str(DEFAULT_DATA_DIR))
     p.add_argument("--splits", nargs="+", default=["train", "val"])
     p.add_argument("--threads", type=int, default=None)
     args = p.parse_args(argv)

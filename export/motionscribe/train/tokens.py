@@ -151,12 +151,12 @@ def load(data: str | Path, tokenizer: str, checkpoints: str | Path, splits=SPLIT
 
 
 def main(argv: list[str] | None = None) -> None:
-    from ..paths import EXPORT_DIR, REPO_ROOT as REPO_DIR
+    from ..paths import CHECKPOINTS_DIR, DEFAULT_DATA_DIR
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--tokenizer", required=True, help="checkpoint path or run name under --checkpoints")
-    p.add_argument("--data", default=str(REPO_DIR / "data" / "bandai"))
-    p.add_argument("--checkpoints", default=str(EXPORT_DIR / "checkpoints"))
+    p.add_argument("--data", default=str(DEFAULT_DATA_DIR))
+    p.add_argument("--checkpoints", default=str(CHECKPOINTS_DIR))
     p.add_argument("--splits", nargs="+", default=list(SPLITS))
     p.add_argument("--threads", type=int, default=None)
     args = p.parse_args(argv)
