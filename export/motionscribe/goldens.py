@@ -199,33 +199,18 @@ GENERATIONS = {
 }
 
 
-def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str, seed: int, overrides: dict,
-                n_tokens: int | None, kept=None, editable=None) -> dict:
-    gen = next(g for g in manifest["generators"] if g["id"] == gen_id)
-    tok = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])
+def _generation(bundle, text, gen_id: str, seed: int, overrides: dict, n_tokens: int | None, kept=None,
+                editable=None) -> dict:
+    gen = bundle.generator(gen_id)
     settings = SamplerSettings.from_defaults(gen["defaults"], **overrides)
-    guided = settings.guidance_scale != 1
-    states, mask, sentence = text
-    min_tokens = 1
-    if gen["kind"] == "autoregressive":
-        step_fn = step_functions.OrtAutoregressiveStep(sessions[gen["onnx"]["file"]], sessions[gen["text_onnx"]["file"]],
-                                                 states, mask, gen["cache"], guided)
-        if n_tokens is None and "length_estimator" in gen:
-            (length_logits,) = sessions[gen["length_estimator"]["file"]].run(None, {"sentence_embedding": sentence})
-            min_tokens = sampling.min_auto_tokens(length_logits[0], settings.min_length_quantile, gen["max_tokens"])
-        tokens = sampling.generate_autoregressive(step_fn, special_tokens=gen["special_tokens"],
-                                                  max_tokens=gen["max_tokens"], seed=seed, settings=settings,
-                                                  n_tokens=n_tokens, min_tokens=min_tokens)
-    else:
-        model_fn = step_functions.OrtMaskedModel(sessions[gen["onnx"]["file"]], states, mask, guided)
-        tokens = sampling.generate_masked(model_fn, n_tokens=n_tokens, columns=tok["columns"],
-                                          codebook_size=tok["codebook_size"], special_tokens=gen["special_tokens"],
-                                          seed=seed, settings=settings,
-                                          kept=kept, editable=editable).tolist()
+    tokens = bundle.tokens(gen, text, settings, seed, n_tokens, kept, editable)
     out = {"generator": gen_id, "seed": seed, "settings": _settings_json(settings, gen["kind"] == "masked"),
-           "n_tokens": n_tokens, "tokens": tokens}
+           "n_tokens": n_tokens}
     if gen["kind"] == "autoregressive":
-        out["min_tokens"] = min_tokens
+        out["tokens"] = tokens.reshape(-1).tolist()
+        out["min_tokens"] = 1 if n_tokens is not None else bundle.min_auto_tokens(gen, text, settings)
+    else:
+        out["tokens"] = tokens.tolist()
     if kept is not None:
         out["kept"] = np.asarray(kept).tolist()
         out["editable"] = np.asarray(editable).tolist()
@@ -233,26 +218,17 @@ def _generation(manifest: dict, bundle: Path, sessions: dict, text, gen_id: str,
 
 
 def build_bundle_goldens(bundle_dir: str | Path) -> dict:
-    """Python ORT outputs of the bundle's graphs for fixed inputs, plus full seeded generations."""
-    from tokenizers import Tokenizer
-
-    from .manifest import onnx_roles, sha256_file, validate_bundle
-    from .onnx_export import session
+    """Python ORT outputs of the bundle's graphs for fixed inputs, plus full seeded generations (through the
+    Python API, motionscribe.api, which runs a bundle as the app does)."""
+    from .api import Bundle
+    from .manifest import sha256_file
     from .synthetic import synthetic_motion
 
-    bundle = Path(bundle_dir)
-    manifest = validate_bundle(bundle)
-    sessions = {entry["file"]: session(bundle / entry["file"]) for _, _, entry in onnx_roles(manifest)}
-
-    te = manifest["text_encoder"]
-    tokenizer = Tokenizer.from_file(str(bundle / te["tokenizer_dir"] / "tokenizer.json"))
-    tokenizer.no_padding()  # tokenizer.json pads to 128; the app feeds unpadded single captions
-    tokenizer.enable_truncation(te["max_tokens"])
-    encoding = tokenizer.encode(GOLDEN_CAPTION)
-    input_ids = np.asarray([encoding.ids], np.int64)
-    attention_mask = np.asarray([encoding.attention_mask], np.int64)
-    token_states, sentence = sessions[te["onnx"]["file"]].run(
-        None, {"input_ids": input_ids, "attention_mask": attention_mask})
+    runtime = Bundle(bundle_dir)
+    bundle, manifest = runtime.folder, runtime.manifest
+    prompt = runtime.encode_text(GOLDEN_CAPTION)
+    input_ids, attention_mask = prompt.ids, prompt.mask
+    token_states, sentence = prompt.token_states, prompt.sentence
     text = {"caption": GOLDEN_CAPTION, "input_ids": tensor_json(input_ids),
             "attention_mask": tensor_json(attention_mask), "token_states": tensor_json(token_states),
             "sentence_embedding": tensor_json(sentence)}
@@ -260,10 +236,10 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
     motion = synthetic_motion(16, seed=5)
     tokenizer_goldens = []
     for tok in manifest["tokenizers"]:
-        (encoded,) = sessions[tok["encoder"]["file"]].run(None, {"motion": motion})
+        (encoded,) = runtime.session(tok["encoder"]).run(None, {"motion": motion})
         k, c = tok["codebook_size"], tok["columns"]
         fixed = (np.arange(6 * c, dtype=np.int64) * 7 % k).reshape((1, 6) if c == 1 else (1, 6, c))
-        (decoded,) = sessions[tok["decoder"]["file"]].run(None, {"tokens": fixed})
+        (decoded,) = runtime.session(tok["decoder"]).run(None, {"tokens": fixed})
         tokenizer_goldens.append({"id": tok["id"], "encoder_input": tensor_json(motion),
                                   "encoder_tokens": tensor_json(encoded), "decoder_input": tensor_json(fixed),
                                   "decoder_motion": tensor_json(decoded)})
@@ -271,11 +247,11 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
     generator_goldens = []
     for gen in manifest["generators"]:
         entry = {"id": gen["id"]}
-        sess = sessions[gen["onnx"]["file"]]
+        sess = runtime.session(gen["onnx"])
         k = next(t for t in manifest["tokenizers"] if t["id"] == gen["tokenizer"])["codebook_size"]
         if gen["kind"] == "autoregressive":
             fed = [gen["special_tokens"]["begin"], 3, k - 1, 0]
-            step_fn = step_functions.OrtAutoregressiveStep(sess, sessions[gen["text_onnx"]["file"]], token_states,
+            step_fn = step_functions.OrtAutoregressiveStep(sess, runtime.session(gen["text_onnx"]), token_states,
                                                      attention_mask, gen["cache"], guided=True)
             entry["ar_steps"] = {"batch_rows": ["cond", "uncond (all-zero text_mask)"], "tokens": fed,
                                  "logits": [tensor_json(step_fn(t, s)) for s, t in enumerate(fed)]}
@@ -286,7 +262,7 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
             (logits,) = sess.run(None, {"tokens": ids, "text_states": token_states, "text_mask": attention_mask})
             entry["masked_pass"] = {"tokens": tensor_json(ids), "logits": tensor_json(logits)}
         if "length_estimator" in gen:
-            (length_logits,) = sessions[gen["length_estimator"]["file"]].run(None, {"sentence_embedding": sentence})
+            length_logits = runtime.length_logits(gen, prompt)[None]
             quantile = gen["defaults"].get("min_length_quantile", 0.0)
             entry["length"] = {"length_logits": tensor_json(length_logits),
                                "argmax_tokens": sampling.auto_length(length_logits[0], gen["max_tokens"]),
@@ -294,8 +270,7 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
                                "min_tokens": sampling.min_auto_tokens(length_logits[0], quantile, gen["max_tokens"])}
         generator_goldens.append(entry)
 
-    text_inputs = (token_states, attention_mask, sentence)
-    generations = [_generation(manifest, bundle, sessions, text_inputs, gen["id"], *spec)
+    generations = [_generation(runtime, prompt, gen["id"], *spec)
                    for gen in manifest["generators"] for spec in GENERATIONS[gen["kind"]]]
     # inpainting: keep each masked generator's first generation, re-generate time steps 3..6 and one extra cell
     for gen in (g for g in manifest["generators"] if g["kind"] == "masked"):
@@ -304,8 +279,8 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
         editable = np.zeros(kept.shape, bool)
         editable[3:7] = True
         editable[0, 0] = True
-        generations.append(_generation(manifest, bundle, sessions, text_inputs, gen["id"], 55, {}, kept.shape[0],
-                                       kept=kept, editable=editable))
+        generations.append(_generation(runtime, prompt, gen["id"], 55, {}, kept.shape[0], kept=kept,
+                                       editable=editable))
     return {"format": FORMAT_VERSION, "bundle": bundle.resolve().relative_to(REPO_ROOT).as_posix(),
             "manifest_sha256": sha256_file(bundle / "manifest.json"),
             "text": text, "tokenizers": tokenizer_goldens, "generators": generator_goldens,

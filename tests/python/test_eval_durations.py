@@ -36,3 +36,16 @@ def test_auto_duration_row_switches_the_generator_to_auto_and_back():
     row = durations.auto_duration_row(generate, ["a bow", "a dash"], ["bow", "dash"], {"bow": 47, "dash": 13}, 20)
     assert generate.duration == "fixed"
     assert row["under_1s_where_no_real_clip_is_count"] == 1 and row["motions"] == 2
+
+
+def test_bundle_prompts_time_every_generator_as_the_app_does_with_and_without_the_ar_floor():
+    from motionscribe.paths import MODELS_DIR
+
+    doc = durations.bundle_prompts(MODELS_DIR / "fixtures", prompts=["a person bows"], seeds=[1, 2])
+    assert doc["bundle"] == "public/models/fixtures"
+    assert [(r["generator"], r["variant"]) for r in doc["runs"]] == [
+        ("ar_conv2d", "shipped"), ("ar_conv2d", "no floor"), ("masked_joint2d", "shipped")]
+    shipped, no_floor = doc["runs"][0], doc["runs"][1]
+    assert shipped["motions"] == 2 and len(shipped["seconds"]["a person bows"]) == 2
+    assert min(shipped["seconds"]["a person bows"]) >= min(no_floor["seconds"]["a person bows"])
+    assert "| ar_conv2d | no floor |" in durations.prompts_markdown(doc)

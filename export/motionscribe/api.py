@@ -1,0 +1,145 @@
+"""The Python API: a model bundle (public/models/<id>/) run the way the app runs it, through ONNX Runtime and
+the contract sampler (contracts/README.md), so a seed gives the app's tokens and motion.
+
+    from motionscribe.api import Bundle
+    bundle = Bundle("../public/models/bandai")
+    motion = bundle.generate("a person bows politely", seed=7)          # auto duration, manifest defaults
+    motion.frames                                                      # float32 [T, 18, 2], motion units
+    bundle.generate("a person waves", generator="ar_conv2d", seconds=3, seed=1, guidance_scale=2.0)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from . import sampling, step_functions
+from .manifest import validate_bundle
+from .onnx_export import session
+from .sampling import SamplerSettings
+
+
+@dataclass
+class Text:
+    """One prompt (batch of 1): its text-tokenizer ids and the text encoder's outputs."""
+    ids: np.ndarray                 # int64 [1, L]
+    token_states: np.ndarray        # float32 [1, L, H]
+    mask: np.ndarray                # int64 [1, L]
+    sentence: np.ndarray            # float32 [1, H]
+
+
+@dataclass
+class GeneratedMotion:
+    frames: np.ndarray              # float32 [T, 18, 2], motion units (manifest motion.normalisation)
+    tokens: np.ndarray              # int64 [N, columns]
+    fps: float
+    generator: str
+    seed: int
+    settings: SamplerSettings
+
+
+def token_count_for_seconds(seconds: float, fps: float, downsample: int, max_tokens: int) -> int:
+    """round(seconds * fps / downsample), clamped to 1..max_tokens (web/engine/duration.ts)."""
+    return max(1, min(max_tokens, round(seconds * fps / downsample)))
+
+
+class Bundle:
+    """One bundle folder; ONNX sessions open on first use."""
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        self.manifest = validate_bundle(self.folder)
+        self._sessions: dict[str, object] = {}
+
+    def session(self, entry: dict):
+        if entry["file"] not in self._sessions:
+            self._sessions[entry["file"]] = session(self.folder / entry["file"])
+        return self._sessions[entry["file"]]
+
+    @cached_property
+    def _text_tokenizer(self):
+        from tokenizers import Tokenizer
+
+        te = self.manifest["text_encoder"]
+        tokenizer = Tokenizer.from_file(str(self.folder / te["tokenizer_dir"] / "tokenizer.json"))
+        tokenizer.no_padding()  # tokenizer.json pads to 128; the app feeds one unpadded prompt
+        tokenizer.enable_truncation(te["max_tokens"])
+        return tokenizer
+
+    def encode_text(self, text: str) -> Text:
+        encoding = self._text_tokenizer.encode(text)
+        ids = np.asarray([encoding.ids], np.int64)
+        mask = np.asarray([encoding.attention_mask], np.int64)
+        states, sentence = self.session(self.manifest["text_encoder"]["onnx"]).run(
+            None, {"input_ids": ids, "attention_mask": mask})
+        return Text(ids, states, mask, sentence)
+
+    def generator(self, generator_id: str | None = None) -> dict:
+        generators = self.manifest["generators"]
+        if not generators:
+            raise ValueError(f"bundle {self.manifest['id']} has no generator")
+        if generator_id is None:
+            return generators[0]
+        for gen in generators:
+            if gen["id"] == generator_id:
+                return gen
+        raise ValueError(f"bundle {self.manifest['id']} has no generator {generator_id!r} "
+                         f"(it has {', '.join(g['id'] for g in generators)})")
+
+    def tokenizer(self, tokenizer_id: str) -> dict:
+        return next(t for t in self.manifest["tokenizers"] if t["id"] == tokenizer_id)
+
+    def length_logits(self, gen: dict, text: Text) -> np.ndarray | None:
+        if "length_estimator" not in gen:
+            return None
+        (logits,) = self.session(gen["length_estimator"]).run(None, {"sentence_embedding": text.sentence})
+        return logits[0]
+
+    def min_auto_tokens(self, gen: dict, text: Text, settings: SamplerSettings) -> int:
+        """An autoregressive generator's auto-duration floor for this prompt."""
+        return sampling.min_auto_tokens(self.length_logits(gen, text), settings.min_length_quantile, gen["max_tokens"])
+
+    def tokens(self, gen: dict, text: Text, settings: SamplerSettings, seed: int, token_count: int | None,
+               kept: np.ndarray | None = None, editable: np.ndarray | None = None) -> np.ndarray:
+        """The contract sampler's codes [N, columns]; token_count None is auto duration."""
+        tok = self.tokenizer(gen["tokenizer"])
+        guided = settings.guidance_scale != 1
+        if gen["kind"] == "autoregressive":
+            floor = 1 if token_count is not None else self.min_auto_tokens(gen, text, settings)
+            step_fn = step_functions.OrtAutoregressiveStep(self.session(gen["onnx"]), self.session(gen["text_onnx"]),
+                                                           text.token_states, text.mask, gen["cache"], guided)
+            codes = sampling.generate_autoregressive(step_fn, special_tokens=gen["special_tokens"],
+                                                     max_tokens=gen["max_tokens"], seed=seed, settings=settings,
+                                                     n_tokens=token_count, min_tokens=floor)
+            return np.asarray(codes, np.int64).reshape(-1, 1)
+        if token_count is None:
+            logits = self.length_logits(gen, text)
+            if logits is None:
+                raise ValueError(f"generator {gen['id']} has no length estimator; give seconds or token_count")
+            token_count = sampling.auto_length(logits, gen["max_tokens"])
+        model_fn = step_functions.OrtMaskedModel(self.session(gen["onnx"]), text.token_states, text.mask, guided)
+        return sampling.generate_masked(model_fn, n_tokens=token_count, columns=tok["columns"],
+                                        codebook_size=tok["codebook_size"], special_tokens=gen["special_tokens"],
+                                        seed=seed, settings=settings, kept=kept, editable=editable)
+
+    def decode(self, tokenizer_id: str, tokens: np.ndarray) -> np.ndarray:
+        tok = self.tokenizer(tokenizer_id)
+        batch = tokens.reshape(1, -1) if tok["columns"] == 1 else tokens[None]
+        (motion,) = self.session(tok["decoder"]).run(None, {"tokens": np.asarray(batch, np.int64)})
+        return motion[0]
+
+    def generate(self, text: str, *, generator: str | None = None, seconds: float | str = "auto",
+                 token_count: int | None = None, seed: int = 0, **sampling_overrides) -> GeneratedMotion:
+        """Text to motion as the app's engine does it: `seconds` "auto" or a duration, or an exact
+        token_count; sampling overrides (temperature, top_k, top_p, guidance_scale, steps) over the
+        generator's manifest defaults."""
+        gen = self.generator(generator)
+        settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
+        tok = self.tokenizer(gen["tokenizer"])
+        fps = float(self.manifest["motion"]["fps"])
+        if token_count is None and seconds != "auto":
+            token_count = token_count_for_seconds(float(seconds), fps, tok["downsample"], gen["max_tokens"])
+        codes = self.tokens(gen, self.encode_text(text), settings, seed, token_count)
+        return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings)
