@@ -1,9 +1,20 @@
-// Motion files people upload: the format of one public/data/clips.json entry,
-//   {"fps": 20, "frames": [[[x, y] * 18] * T], "caption"?: "...", "id"?: "..."}
-// or just the "frames" array (then the bundle's frame rate is assumed). Coordinates are motion units as the
-// bundle's manifest says (normalisation: origin mid-hip, unit body height, x right, y down), joints in
-// COCO-18 order (contracts/coco18.json). Every joint of every frame must be a finite number.
+// Motion files people upload, in any format the app exports:
+// - our motion file (contracts/motion.schema.json): frames in motion units plus provenance;
+// - one public/data/clips.json entry, {"fps": 20, "frames": [[[x, y] * 18] * T], "caption"?, "id"?}, or just the
+//   "frames" array (then the bundle's frame rate is assumed); every joint a finite number;
+// - keypoint files in canvas pixels (web/import/keypoints.ts): a set of OpenPose or ControlNet per-frame JSON
+//   files, a ComfyUI POSE_KEYPOINT list, or a zip of any of these; mapped to motion units by PIXEL_UNITS_RULE.
+// Coordinates are motion units as the bundle's manifest says (origin mid-hip, unit body height, x right,
+// y down), joints in COCO-18 order (contracts/coco18.json).
+import Ajv, { type ErrorObject } from 'ajv';
+import { unzipSync } from 'fflate';
+import schema from '../../contracts/motion.schema.json';
 import { JOINT_COUNT, JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
+import { MOTION_FORMAT, type MotionDocument, type Provenance } from '../export/motionJson';
+import {
+  KeypointFileError, PIXEL_UNITS_RULE, frameFormat, isComfyUiList, motionUnitsFromPixels, posesFromComfyUi, posesFromFrames,
+  type PixelPoses,
+} from '../import/keypoints';
 import { makeMotion, type Motion } from './motion';
 
 /** Longest motion accepted: 10 minutes at 20 fps; far beyond any clip, small enough not to stall the tab. */
@@ -17,7 +28,25 @@ export class MotionFileError extends Error {
   }
 }
 
-export interface MotionFile { motion: Motion; caption?: string; id?: string }
+export interface MotionFile {
+  motion: Motion;
+  caption?: string;
+  id?: string;
+  /** What was read, e.g. "MotionScribe motion", "OpenPose keypoints (48 files)". */
+  format: string;
+  provenance?: Provenance;
+  /** How the coordinates map to the bundle's motion units (keypoint imports: PIXEL_UNITS_RULE). */
+  units?: string;
+}
+
+const validateDocument = new Ajv({ allErrors: true, strict: true }).compile<MotionDocument>(schema);
+
+function describe(error: ErrorObject): string {
+  const at = error.instancePath === '' ? 'the file' : `field ${error.instancePath}`;
+  if (error.keyword === 'required') return `${at} is missing "${error.params.missingProperty}"`;
+  if (error.keyword === 'additionalProperties') return `${at} has unknown field "${error.params.additionalProperty}"`;
+  return `${at} ${error.message ?? 'is invalid'}`;
+}
 
 function frameError(t: number, what: string): MotionFileError {
   return new MotionFileError(`frames[${t}] ${what}; each frame must be ${JOINT_COUNT} [x, y] pairs in COCO-18 order`);
@@ -50,9 +79,16 @@ export function parseMotionFile(text: string, defaultFps: number): MotionFile {
   } catch (err) {
     throw new MotionFileError(`The file is not valid JSON (${(err as Error).message})`);
   }
-  if (Array.isArray(json)) return { motion: makeMotion(readFrames(json), defaultFps, 'down') };
+  return parseMotionJson(json, defaultFps, 'The file');
+}
+
+function parseMotionJson(json: unknown, defaultFps: number, name: string): MotionFile {
+  if (isComfyUiList(json)) return fromPixels(posesFromComfyUi(json as unknown[], name), defaultFps, '');
+  if (frameFormat(json)) return fromPixels(posesFromFrames([{ name, json }]), defaultFps, '');
+  if (Array.isArray(json)) return { motion: makeMotion(readFrames(json), defaultFps, 'down'), format: 'frames array' };
+  if (typeof json === 'object' && json !== null && 'format' in json) return fromDocument(json);
   if (typeof json !== 'object' || json === null || !('frames' in json)) {
-    throw new MotionFileError('Expected {"fps": number, "frames": [[[x, y] × 18] × T]} or a bare frames array');
+    throw new MotionFileError('Expected {"fps": number, "frames": [[[x, y] × 18] × T]}, a bare frames array, a MotionScribe motion file or OpenPose / ControlNet / ComfyUI keypoints');
   }
   const file = json as { frames: unknown; fps?: unknown; caption?: unknown; id?: unknown };
   let fps = defaultFps;
@@ -66,15 +102,101 @@ export function parseMotionFile(text: string, defaultFps: number): MotionFile {
     motion: makeMotion(readFrames(file.frames), fps, 'down'),
     caption: typeof file.caption === 'string' ? file.caption : undefined,
     id: typeof file.id === 'string' ? file.id : undefined,
+    format: 'clip JSON',
   };
+}
+
+function fromDocument(json: object): MotionFile {
+  if ((json as { format?: unknown }).format !== MOTION_FORMAT) {
+    throw new MotionFileError(`Unknown "format" ${JSON.stringify((json as { format?: unknown }).format)}; expected "${MOTION_FORMAT}"`);
+  }
+  if (!validateDocument(json)) {
+    const problems = (validateDocument.errors ?? []).filter((e) => e.keyword !== 'oneOf').map(describe);
+    throw new MotionFileError(`Not a valid MotionScribe motion file: ${[...new Set(problems)].slice(0, 4).join('; ')}`);
+  }
+  if (json.frames.length > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${json.frames.length} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+  const frames = new Float32Array(json.frames.length * VALUES_PER_FRAME).fill(NaN);
+  json.frames.forEach((joints, t) => joints.forEach((xy, j) => {
+    if (xy) frames.set(xy, t * VALUES_PER_FRAME + j * 2);
+  }));
+  return {
+    motion: makeMotion(frames, json.fps, json.y_axis), caption: json.caption, format: 'MotionScribe motion',
+    provenance: json.provenance, units: json.units,
+  };
+}
+
+function fromPixels(poses: PixelPoses, defaultFps: number, what: string): MotionFile {
+  if (poses.frameCount > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${poses.frameCount} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+  const { frames } = motionUnitsFromPixels(poses.points, poses.frameCount);
+  return { motion: makeMotion(frames, defaultFps, 'down'), format: `${poses.format} keypoints${what}`, units: PIXEL_UNITS_RULE };
+}
+
+interface Entry { name: string; text: () => Promise<string> | string; size: number }
+
+function parseEntry(name: string, text: string): unknown {
+  try {
+    return JSON.parse(text);
+  } catch (err) {
+    throw new MotionFileError(`${name} is not valid JSON (${(err as Error).message})`);
+  }
+}
+
+/** Zip entries worth reading: JSON files, no folders or macOS resource forks; the unpacked size is capped. */
+function unzipEntries(name: string, bytes: Uint8Array): Entry[] {
+  let total = 0;
+  let files: Record<string, Uint8Array>;
+  try {
+    files = unzipSync(bytes, {
+      filter: (f) => {
+        if (!f.name.toLowerCase().endsWith('.json') || f.name.startsWith('__MACOSX/')) return false;
+        total += f.originalSize;
+        if (total > MAX_FILE_BYTES) throw new MotionFileError(`${name} unpacks to more than ${MAX_FILE_BYTES / 1048576} MB`);
+        return true;
+      },
+    });
+  } catch (err) {
+    if (err instanceof MotionFileError) throw err;
+    throw new MotionFileError(`${name} is not a readable zip file (${(err as Error).message})`);
+  }
+  const decoder = new TextDecoder();
+  return Object.entries(files).map(([entry, data]) => ({ name: entry, size: data.length, text: () => decoder.decode(data) }));
+}
+
+/**
+ * Reads what the user chose: one motion or keypoint file, a zip, or several per-frame keypoint files (frame
+ * order: their names in natural order, as OpenPose and our exports number them). Throws MotionFileError.
+ */
+export async function readMotionFiles(files: (Blob & { name: string })[], defaultFps: number): Promise<MotionFile> {
+  if (files.length === 0) throw new MotionFileError('No file was chosen');
+  const size = files.reduce((s, f) => s + f.size, 0);
+  if (size > MAX_FILE_BYTES) {
+    throw new MotionFileError(`The files are ${(size / 1048576).toFixed(1)} MB; at most ${MAX_FILE_BYTES / 1048576} MB are accepted`);
+  }
+  let entries: Entry[] = [];
+  for (const f of files) {
+    if (f.name.toLowerCase().endsWith('.zip')) entries.push(...unzipEntries(f.name, new Uint8Array(await f.arrayBuffer())));
+    else entries.push({ name: f.name, size: f.size, text: () => f.text() });
+  }
+  if (entries.length === 0) throw new MotionFileError('The zip holds no .json files');
+  entries = entries.sort((a, b) => a.name.localeCompare(b.name, 'en', { numeric: true }));
+  try {
+    if (entries.length === 1) return parseMotionJson(parseEntry(entries[0].name, await entries[0].text()), defaultFps, entries[0].name);
+    const frames = [];
+    for (const e of entries) frames.push({ name: e.name, json: parseEntry(e.name, await e.text()) });
+    if (!frameFormat(frames[0].json)) {
+      throw new MotionFileError(`${frames[0].name} is not an OpenPose or ControlNet keypoint file; several files must be one keypoint file per frame`);
+    }
+    return fromPixels(posesFromFrames(frames), defaultFps, ` (${frames.length} files)`);
+  } catch (err) {
+    if (err instanceof KeypointFileError) throw new MotionFileError(err.message);
+    throw err;
+  }
 }
 
 /** Reads an uploaded File and parses it (size-checked first, so a huge file never reaches JSON.parse). */
 export async function readMotionFile(file: Blob & { name?: string }, defaultFps: number): Promise<MotionFile> {
-  if (file.size > MAX_FILE_BYTES) {
-    throw new MotionFileError(`The file is ${(file.size / 1048576).toFixed(1)} MB; at most ${MAX_FILE_BYTES / 1048576} MB are accepted`);
-  }
-  return parseMotionFile(await file.text(), defaultFps);
+  const named = typeof file.name === 'string' ? (file as Blob & { name: string }) : Object.assign(file, { name: 'motion.json' });
+  return readMotionFiles([named], defaultFps);
 }
 
 /** A motion as a file in this format (the inverse of parseMotionFile), for downloads. */
