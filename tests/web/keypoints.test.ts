@@ -10,11 +10,14 @@ import { JOINT_COUNT, VALUES_PER_FRAME } from '../../web/contracts/skeleton';
 import { comfyUiFile, controlNetFiles, openPoseFiles, type FramedPoints, type NamedFile } from '../../web/export/keypoints';
 import { zipFiles } from '../../web/export/zip';
 import { motionUnitsFromPixels } from '../../web/import/keypoints';
-import { frameFor } from './framingHelper';
+import { PRESETS, frameMotion } from '../../web/export/framing';
 
 const clips = JSON.parse(readFileSync(path.resolve(__dirname, '../../public/data/clips.json'), 'utf8'));
 const clip: Motion = motionFromNested(clips[0].frames, clips[0].fps);
 const W = 768, H = 512;
+/** The export framing (ground anchor, travel kept) at this canvas and the motion's own rate. */
+const frameFor = (m: Motion, width: number, height: number) =>
+  frameMotion(m, { ...PRESETS['controlnet-768x512'].framing, width, height, fps: m.fps });
 
 const asFile = (f: NamedFile) => new File([f.text], f.name, { type: 'application/json' });
 const asZip = (files: NamedFile[], name: string) => new File([zipFiles(files) as Uint8Array<ArrayBuffer>], name, { type: 'application/zip' });
@@ -97,6 +100,15 @@ describe('keypoint files back in', () => {
       expect(compare(framed, frameFor(back.motion, W, H))).toBeLessThan(0.5);
     });
   }
+
+  it('reads keypoint files at the export rate, so a resampled export comes back at its own speed', async () => {
+    const framing = { ...PRESETS.animatediff.framing };
+    const at8 = frameMotion(clip, framing);
+    expect(at8.frameCount).toBeLessThan(clip.frameCount);
+    const back = await readMotionFiles([asZip(openPoseFiles(at8, 'walk'), 'walk.zip')], 20, framing.fps);
+    expect(back.motion.fps).toBe(8);
+    expect(compare(at8, frameMotion(back.motion, framing))).toBeLessThan(0.5);
+  });
 
   it('maps pixels to motion units close to the dataset normalisation (origin first mid-hip, unit body height)', () => {
     const { frames } = motionUnitsFromPixels(framed.points, framed.frameCount);

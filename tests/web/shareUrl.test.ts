@@ -39,6 +39,7 @@ describe('share URL', () => {
     expect(problems.join('\n')).toMatch(/duration \("dur"\) must be "auto" or seconds > 0, got "soon"/);
     expect(parseShareUrl('?text=%20').problems).toEqual(['The link\'s prompt ("text") is empty']);
     expect(parseShareUrl(`?text=${'a'.repeat(1001)}`).problems[0]).toMatch(/1001 characters/);
-    expect(parseShareUrl('?seed=4294967296').problems).toHaveLength(1);
+    expect(parseShareUrl('?seed=1e20').problems).toHaveLength(1);
+    expect(parseShareUrl('?seed=-7').values).toEqual({ seed: -7 });
   });
 });

@@ -72,19 +72,19 @@ function readFrames(nested: unknown): Float32Array {
 }
 
 /** Parses an uploaded motion file's text; `defaultFps` applies when the file gives only frames. */
-export function parseMotionFile(text: string, defaultFps: number): MotionFile {
+export function parseMotionFile(text: string, defaultFps: number, keypointFps = defaultFps): MotionFile {
   let json: unknown;
   try {
     json = JSON.parse(text);
   } catch (err) {
     throw new MotionFileError(`The file is not valid JSON (${(err as Error).message})`);
   }
-  return parseMotionJson(json, defaultFps, 'The file');
+  return parseMotionJson(json, defaultFps, keypointFps, 'The file');
 }
 
-function parseMotionJson(json: unknown, defaultFps: number, name: string): MotionFile {
-  if (isComfyUiList(json)) return fromPixels(posesFromComfyUi(json as unknown[], name), defaultFps, '');
-  if (frameFormat(json)) return fromPixels(posesFromFrames([{ name, json }]), defaultFps, '');
+function parseMotionJson(json: unknown, defaultFps: number, keypointFps: number, name: string): MotionFile {
+  if (isComfyUiList(json)) return fromPixels(posesFromComfyUi(json as unknown[], name), keypointFps, '');
+  if (frameFormat(json)) return fromPixels(posesFromFrames([{ name, json }]), keypointFps, '');
   if (Array.isArray(json)) return { motion: makeMotion(readFrames(json), defaultFps, 'down'), format: 'frames array' };
   if (typeof json === 'object' && json !== null && 'format' in json) return fromDocument(json);
   if (typeof json !== 'object' || json === null || !('frames' in json)) {
@@ -125,10 +125,10 @@ function fromDocument(json: object): MotionFile {
   };
 }
 
-function fromPixels(poses: PixelPoses, defaultFps: number, what: string): MotionFile {
+function fromPixels(poses: PixelPoses, fps: number, what: string): MotionFile {
   if (poses.frameCount > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${poses.frameCount} frames; at most ${MAX_FILE_FRAMES} are accepted`);
   const { frames } = motionUnitsFromPixels(poses.points, poses.frameCount);
-  return { motion: makeMotion(frames, defaultFps, 'down'), format: `${poses.format} keypoints${what}`, units: PIXEL_UNITS_RULE };
+  return { motion: makeMotion(frames, fps, 'down'), format: `${poses.format} keypoints${what}`, units: PIXEL_UNITS_RULE };
 }
 
 interface Entry { name: string; text: () => Promise<string> | string; size: number }
@@ -165,8 +165,10 @@ function unzipEntries(name: string, bytes: Uint8Array): Entry[] {
 /**
  * Reads what the user chose: one motion or keypoint file, a zip, or several per-frame keypoint files (frame
  * order: their names in natural order, as OpenPose and our exports number them). Throws MotionFileError.
+ * Keypoint files carry no frame rate: they are read at `keypointFps` (the app passes its export framing's rate,
+ * so files exported with it come back at their own speed); motion files without "fps" at `defaultFps`.
  */
-export async function readMotionFiles(files: (Blob & { name: string })[], defaultFps: number): Promise<MotionFile> {
+export async function readMotionFiles(files: (Blob & { name: string })[], defaultFps: number, keypointFps = defaultFps): Promise<MotionFile> {
   if (files.length === 0) throw new MotionFileError('No file was chosen');
   const size = files.reduce((s, f) => s + f.size, 0);
   if (size > MAX_FILE_BYTES) {
@@ -180,13 +182,13 @@ export async function readMotionFiles(files: (Blob & { name: string })[], defaul
   if (entries.length === 0) throw new MotionFileError('The zip holds no .json files');
   entries = entries.sort((a, b) => a.name.localeCompare(b.name, 'en', { numeric: true }));
   try {
-    if (entries.length === 1) return parseMotionJson(parseEntry(entries[0].name, await entries[0].text()), defaultFps, entries[0].name);
+    if (entries.length === 1) return parseMotionJson(parseEntry(entries[0].name, await entries[0].text()), defaultFps, keypointFps, entries[0].name);
     const frames = [];
     for (const e of entries) frames.push({ name: e.name, json: parseEntry(e.name, await e.text()) });
     if (!frameFormat(frames[0].json)) {
       throw new MotionFileError(`${frames[0].name} is not an OpenPose or ControlNet keypoint file; several files must be one keypoint file per frame`);
     }
-    return fromPixels(posesFromFrames(frames), defaultFps, ` (${frames.length} files)`);
+    return fromPixels(posesFromFrames(frames), keypointFps, ` (${frames.length} files)`);
   } catch (err) {
     if (err instanceof KeypointFileError) throw new MotionFileError(err.message);
     throw err;

@@ -10,7 +10,6 @@ const KEYS = {
 } as const;
 
 export const MAX_SHARED_TEXT = 1000;
-const MAX_SEED = 2 ** 32 - 1;
 
 export type SharedValues = Partial<FormValues>;
 
@@ -53,7 +52,7 @@ function number(raw: string): number | null {
 
 type Rule = (n: number) => boolean;
 const NUMERIC: { key: keyof typeof KEYS & keyof FormValues; rule: Rule; want: string }[] = [
-  { key: 'seed', rule: (n) => Number.isInteger(n) && n >= 0 && n <= MAX_SEED, want: `a whole number in 0..${MAX_SEED}` },
+  { key: 'seed', rule: Number.isSafeInteger, want: 'a whole number' },
   { key: 'temperature', rule: (n) => n >= 0, want: 'a number >= 0' },
   { key: 'topK', rule: (n) => Number.isInteger(n) && n >= 0, want: 'a whole number >= 0' },
   { key: 'topP', rule: (n) => n > 0 && n <= 1, want: 'a number in (0, 1]' },
