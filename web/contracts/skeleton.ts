@@ -9,7 +9,7 @@ export const JOINT_COUNT = coco18.joints.length;
 export const VALUES_PER_FRAME = JOINT_COUNT * 2;
 export const LIMBS: readonly (readonly [number, number])[] = coco18.limbs.map(([a, b]) => [a, b] as const);
 export const JOINT_COLORS: readonly Rgb[] = coco18.colors.map(([r, g, b]) => [r, g, b] as const);
-/** Limb i is drawn in colors[i] (OpenPose convention, see coco18.json colors_note). */
+/** Limb i is drawn in colors[i] (ControlNet's draw_bodypose, see coco18.json colors_note). */
 export const LIMB_COLORS: readonly Rgb[] = JOINT_COLORS.slice(0, LIMBS.length);
 export const MIRROR: readonly number[] = coco18.mirror;
 
