@@ -1,12 +1,19 @@
 // MotionScribe: text in, an animated COCO-18 skeleton out, all in the browser.
-import { useEffect, useState } from 'react';
+import { useEffect, useState, type ChangeEvent } from 'react';
 import { secondsForTokenCount, tokenTiming } from '../engine/duration';
 import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
 import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
-import { makeMotion, type Motion } from './motion';
+import { PRESETS } from '../export/framing';
+import type { Provenance } from '../export/motionJson';
+import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
+import { KeypointExports } from './KeypointExports';
+import { makeMotion, motionDigest, type Motion } from './motion';
+import { readMotionFiles } from './motionFile';
+import { generationProvenance } from './provenance';
+import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
 import { ReconstructPanel } from './ReconstructPanel';
@@ -16,7 +23,19 @@ import { useEngine } from './useEngine';
 
 const INITIAL: FormValues = { text: '', generator: '', duration: 'auto', seconds: 4, seed: 42, ...samplingFields() };
 
-interface Generated { motion: Motion; summary: string }
+interface Generated {
+  motion: Motion;
+  summary: string;
+  /** File name stem for downloads. */
+  name: string;
+  provenance: Provenance;
+  units?: string;
+  /** The link that regenerates it (generated motions only). */
+  shareUrl?: string;
+  historyId?: number;
+}
+
+const EXPORT_PRESET = 'controlnet-512';
 
 export function App() {
   const { client, bundle } = useEngine(window.location.search);
@@ -26,6 +45,11 @@ export function App() {
   const [generated, setGenerated] = useState<Generated | null>(null);
   const [clips, setClips] = useState<Clip[]>([]);
   const [clipId, setClipId] = useState('');
+  const [shared] = useState(() => parseShareUrl(window.location.search));
+  const [autoRun, setAutoRun] = useState(false);
+  const [history, setHistory] = useState<HistoryEntry[]>([]);
+  const [presetId, setPresetId] = useState(EXPORT_PRESET);
+  const framing = PRESETS[presetId].framing;
 
   useEffect(() => {
     if (bundle.state === 'loading') setStatus({ kind: 'busy', message: bundle.message });
@@ -33,13 +57,24 @@ export function App() {
     else {
       const first = bundle.manifest.generators.at(0);
       if (first) {
-        setValues((v) => (v.generator ? v : { ...v, generator: first.id, ...samplingFields(first.defaults) }));
-        setStatus({ kind: 'idle', message: 'Ready. Describe a motion and press Generate.' });
+        // A share link (shareUrl.ts) fills the form over the generator's defaults and regenerates its motion.
+        const wanted = shared.values.generator;
+        const gen = bundle.manifest.generators.find((g) => g.id === wanted) ?? first;
+        const problems = [...shared.problems];
+        if (wanted && gen.id !== wanted) problems.push(`This bundle has no generator "${wanted}"; using ${gen.title}`);
+        setValues((v) => (v.generator ? v : { ...v, ...samplingFields(gen.defaults), ...shared.values, generator: gen.id }));
+        if (problems.length) {
+          setStatus({ kind: 'error', message: `This link cannot be reproduced as it is: ${problems.join('. ')}. Check the settings and press Generate.` });
+        } else if (shared.values.text) {
+          setAutoRun(true);
+        } else {
+          setStatus({ kind: 'idle', message: 'Ready. Describe a motion and press Generate.' });
+        }
       } else {
         setStatus({ kind: 'idle', message: 'Ready. This bundle has tokenizers only: reconstruct a motion below.' });
       }
     }
-  }, [bundle]);
+  }, [bundle, shared]);
 
   useEffect(() => {
     loadClips().then(setClips, () => setClips([]));
@@ -49,20 +84,37 @@ export function App() {
   const spec = manifest?.generators.find((g) => g.id === values.generator);
   const maxSeconds = manifest && spec ? secondsForTokenCount(spec.max_tokens, tokenTiming(manifest, spec)) : 10;
   const noGenerator = manifest !== null && manifest.generators.length === 0;
+  const norm = manifest?.motion.normalisation;
+  const bundleUnits = norm && `${manifest.id} motion units: origin ${norm.origin}; unit ${norm.unit}; y ${norm.y_axis}`;
+
+  useEffect(() => {
+    if (!autoRun || !client || !spec || busy) return;
+    setAutoRun(false);
+    void generate();
+  });
 
   async function generate() {
     if (!client || !manifest || !spec) return;
     setBusy(true);
     setStatus({ kind: 'busy', message: 'Encoding the text…' });
     try {
-      const result = await client.generate(toRequest(values, spec), (p) => {
+      const request = toRequest(values, spec);
+      const result = await client.generate(request, (p) => {
         if (p.stage === 'generate') setStatus({ kind: 'busy', message: `Generating: ${p.done} / ${p.total}` });
         else if (p.stage === 'decode') setStatus({ kind: 'busy', message: 'Decoding the motion…' });
       });
       const motion = makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis);
       const t = result.timings;
       const summary = `${result.frameCount} frames (${(result.frameCount / result.fps).toFixed(1)} s), seed ${result.seed}`;
-      setGenerated({ motion, summary });
+      const provenance = generationProvenance(request, result, spec, manifest);
+      const shareUrl = formatShareUrl(window.location.href, values, spec.kind === 'masked');
+      window.history.replaceState(null, '', shareUrl);
+      const entry: HistoryEntry = {
+        id: (history[0]?.id ?? 0) + 1, prompt: values.text, generatorTitle: spec.title, seed: result.seed, motion,
+        values, summary, provenance, shareUrl,
+      };
+      setHistory((h) => withEntry(h, entry));
+      setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id });
       setStatus({
         kind: 'idle',
         message: `Generated ${summary} in ${t.total_ms.toFixed(0)} ms (text ${t.text_ms.toFixed(0)}, tokens ${t.generate_ms.toFixed(0)}, decode ${t.decode_ms.toFixed(0)}).`,
@@ -72,6 +124,45 @@ export function App() {
       setStatus({ kind: 'error', message: describeError(err, 'generate') });
     } finally {
       setBusy(false);
+    }
+  }
+
+  function restore(entry: HistoryEntry) {
+    setValues(entry.values);
+    window.history.replaceState(null, '', entry.shareUrl);
+    setGenerated({
+      motion: entry.motion, summary: entry.summary, name: `motionscribe-${entry.seed}`, provenance: entry.provenance,
+      shareUrl: entry.shareUrl, historyId: entry.id,
+    });
+    setStatus({ kind: 'idle', message: `Restored "${entry.prompt}" (${entry.generatorTitle}, seed ${entry.seed}).` });
+  }
+
+  async function openFile(event: ChangeEvent<HTMLInputElement>) {
+    const files = Array.from(event.target.files ?? []);
+    event.target.value = ''; // choosing the same files again must fire again
+    if (files.length === 0 || !manifest) return;
+    const label = files.length === 1 ? files[0].name : `${files.length} files`;
+    try {
+      const file = await readMotionFiles(files, manifest.motion.fps, framing.fps);
+      const stem = files[0].name.replace(/(\.motion)?\.(json|zip)$/i, '');
+      setGenerated({
+        motion: file.motion, summary: `${file.format} from ${label}, ${file.motion.frameCount} frames at ${file.motion.fps} fps`,
+        name: stem, units: file.units,
+        provenance: file.provenance ?? { source: 'imported', created: new Date().toISOString(), imported_from: `${label} (${file.format})` },
+      });
+      setStatus({ kind: 'idle', message: `Opened ${label}: ${file.format}, ${file.motion.frameCount} frames.` });
+    } catch (err) {
+      // The motion on screen stays; only the message changes.
+      setStatus({ kind: 'error', message: `Could not open ${label}: ${(err as Error).message}` });
+    }
+  }
+
+  async function copyLink(url: string) {
+    try {
+      await navigator.clipboard.writeText(url);
+      setStatus({ kind: 'idle', message: 'Link copied: it regenerates this motion (same bundle, prompt, seed and settings).' });
+    } catch {
+      setStatus({ kind: 'error', message: `Could not copy to the clipboard; the link is ${url}` });
     }
   }
 
@@ -108,11 +199,34 @@ export function App() {
       <ClipPicker clips={clips} selected={clipId} onSelect={setClipId} />
       {clipError && <p className="error" role="alert">{clipError}</p>}
       <section className="players">
-        <Player motion={generated?.motion ?? null} title="Generated" caption={generated?.summary} testId="generated-player" />
+        <div className="generated" data-testid="generated" data-digest={generated ? motionDigest(generated.motion) : undefined}>
+          <Player motion={generated?.motion ?? null} title="Generated" caption={generated?.summary} testId="generated-player" />
+          <div className="row">
+            <label className="field">
+              <span>Open a motion or keypoint file (JSON or zip)</span>
+              <input type="file" multiple accept=".json,.zip,application/json,application/zip" disabled={!manifest} onChange={openFile} />
+            </label>
+            {generated?.shareUrl && <button type="button" onClick={() => copyLink(generated.shareUrl!)}>Copy link</button>}
+          </div>
+          {generated && (
+            <>
+              <label className="field">
+                <span>Keypoint canvas</span>
+                <select value={presetId} onChange={(e) => setPresetId(e.target.value)}>
+                  {Object.entries(PRESETS).map(([id, p]) => <option key={id} value={id}>{p.label}</option>)}
+                </select>
+              </label>
+              <KeypointExports motion={generated.motion} framing={framing} name={generated.name} provenance={generated.provenance}
+                units={generated.units ?? bundleUnits}
+                caption={generated.provenance.prompt} />
+            </>
+          )}
+        </div>
         {clip && clipView && (
           <Player motion={clipView} title="Dataset clip" caption={clip.caption} testId="clip-player" />
         )}
       </section>
+      <HistoryPanel entries={history} current={generated?.historyId ?? null} onRestore={restore} />
       <ReconstructPanel client={client} manifest={manifest} clips={clips} />
     </main>
   );

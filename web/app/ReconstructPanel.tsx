@@ -8,7 +8,7 @@ import { clipMotion, type Clip } from './clips';
 import { ComparePlayer } from './ComparePlayer';
 import { describeError } from './errors';
 import { makeMotion, type Motion } from './motion';
-import { motionFileText, readMotionFile } from './motionFile';
+import { motionFileText, readMotionFiles } from './motionFile';
 
 interface Source { motion: Motion; label: string }
 
@@ -58,17 +58,19 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
   }
 
   async function upload(event: ChangeEvent<HTMLInputElement>) {
-    const file = event.target.files?.[0];
+    const files = Array.from(event.target.files ?? []);
     event.target.value = ''; // choosing the same file again must fire again
-    if (!file || !manifest) return;
+    if (files.length === 0 || !manifest) return;
+    const name = files.length === 1 ? files[0].name : `${files.length} files`;
     try {
-      const parsed = await readMotionFile(file, manifest.motion.fps);
-      setUploaded({ motion: parsed.motion, label: parsed.caption ?? parsed.id ?? file.name });
+      // Keypoint files carry no frame rate: read at the bundle's, the rate the tokenizers need.
+      const parsed = await readMotionFiles(files, manifest.motion.fps);
+      setUploaded({ motion: parsed.motion, label: parsed.caption ?? parsed.id ?? name });
       setSourceKind('file');
-      setMessage({ kind: 'idle', text: `Loaded ${file.name}: ${parsed.motion.frameCount} frames at ${parsed.motion.fps} fps.` });
+      setMessage({ kind: 'idle', text: `Loaded ${name}: ${parsed.motion.frameCount} frames at ${parsed.motion.fps} fps (${parsed.format}).` });
     } catch (err) {
       // The previous source and reconstruction stay; only the message changes.
-      setMessage({ kind: 'error', text: `Could not use "${file.name}": ${(err as Error).message}` });
+      setMessage({ kind: 'error', text: `Could not use "${name}": ${(err as Error).message}` });
     }
   }
 
@@ -129,7 +131,7 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
         </label>
         <label className="field">
           <span>Upload a motion file (JSON)</span>
-          <input type="file" accept=".json,application/json" disabled={!manifest} onChange={upload} />
+          <input type="file" multiple accept=".json,.zip,application/json,application/zip" disabled={!manifest} onChange={upload} />
         </label>
       </div>
       {sourceKind === 'clip' && (
@@ -138,8 +140,9 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
           : <p className="muted">No dataset clips are available here; upload a motion file instead.</p>
       )}
       <p className="muted small">
-        File format: {'{"fps": 20, "frames": [[[x, y] × 18] × T]}'} (one entry of data/clips.json, or just the frames), COCO-18
-        joint order, in this bundle's motion units (x right, y down).
+        File format: a motion file the app exported, {'{"fps": 20, "frames": [[[x, y] × 18] × T]}'} (one entry of data/clips.json,
+        or just the frames) in this bundle's motion units (x right, y down), or OpenPose / ControlNet / ComfyUI keypoints
+        (mapped to motion units as contracts/README.md says), COCO-18 joint order. The tokenizer needs every joint in every frame.
       </p>
       {sourceError && <p className="error" role="alert">{sourceError}</p>}
       <div className="row">

@@ -32,3 +32,11 @@ export function motionFromNested(nested: (readonly ((number | null)[] | null)[])
   });
   return makeMotion(frames, fps, 'down');
 }
+
+/** FNV-1a over the frames' float32 bytes: equal digests mean bit-identical frames (for tests and links). */
+export function motionDigest(motion: Motion): string {
+  const bytes = new Uint8Array(motion.frames.buffer, motion.frames.byteOffset, motion.frames.byteLength);
+  let h = 0x811c9dc5;
+  for (let i = 0; i < bytes.length; i++) h = Math.imul(h ^ bytes[i], 0x01000193);
+  return `${motion.frameCount}:${(h >>> 0).toString(16).padStart(8, '0')}`;
+}

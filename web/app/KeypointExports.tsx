@@ -1,0 +1,39 @@
+// Downloads of a motion as data: our motion file (motion units + provenance) and the keypoint formats other
+// tools read (canvas pixels of the export framing).
+import type { Motion } from './motion';
+import { download } from './download';
+import { frameMotion, type Framing } from '../export/framing';
+import { comfyUiFile, controlNetFiles, openPoseFiles } from '../export/keypoints';
+import { motionDocument, type Provenance } from '../export/motionJson';
+import { zipFiles } from '../export/zip';
+
+export interface KeypointExportsProps {
+  motion: Motion;
+  framing: Framing;
+  /** File name stem, e.g. "motionscribe-42". */
+  name: string;
+  provenance?: Provenance;
+  units?: string;
+  caption?: string;
+}
+
+export function KeypointExports({ motion, framing, name, provenance, units, caption }: KeypointExportsProps) {
+  const framed = () => frameMotion(motion, framing);
+  const stem = `${name}_${framing.width}x${framing.height}`;
+  return (
+    <div className="row keypoint-exports" data-testid="keypoint-exports">
+      <button type="button" onClick={() => download(JSON.stringify(motionDocument(motion, { units, caption, provenance })), `${name}.motion.json`, 'application/json')}>
+        Motion JSON
+      </button>
+      <button type="button" onClick={() => download(zipFiles(openPoseFiles(framed(), name)) as Uint8Array<ArrayBuffer>, `${stem}_openpose.zip`, 'application/zip')}>
+        OpenPose JSON (zip)
+      </button>
+      <button type="button" onClick={() => download(zipFiles(controlNetFiles(framed(), name)) as Uint8Array<ArrayBuffer>, `${stem}_controlnet.zip`, 'application/zip')}>
+        ControlNet JSON (zip)
+      </button>
+      <button type="button" onClick={() => download(comfyUiFile(framed(), stem).text, `${stem}_pose_keypoint.json`, 'application/json')}>
+        ComfyUI POSE_KEYPOINT
+      </button>
+    </div>
+  );
+}
