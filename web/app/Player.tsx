@@ -1,5 +1,7 @@
-// A reusable motion player: skeleton canvas plus playback controls.
+// A reusable motion player: skeleton canvas (or ControlNet pose map) plus playback controls.
+import { useState } from 'react';
 import { PlaybackControls } from './PlaybackControls';
+import { PoseMapCanvas } from './PoseMapCanvas';
 import { SkeletonCanvas } from './SkeletonCanvas';
 import type { Motion } from './motion';
 import { usePlayback } from './usePlayback';
@@ -13,18 +15,29 @@ export interface PlayerProps {
   testId?: string;
 }
 
+type View = 'skeleton' | 'posemap';
+const VIEWS: [View, string][] = [['skeleton', 'Skeleton'], ['posemap', 'Pose map']];
+
 export function Player({ motion, title, caption, size = 400, autoPlay = true, testId }: PlayerProps) {
   const frameCount = motion?.frameCount ?? 0;
   const fps = motion?.fps ?? 20;
   const playback = usePlayback(frameCount, fps, autoPlay, motion);
+  const [view, setView] = useState<View>('skeleton');
   return (
     <figure className="player" data-testid={testId}>
       <figcaption>
         <strong>{title}</strong>
         {caption && <span className="muted"> · {caption}</span>}
       </figcaption>
-      <SkeletonCanvas motion={motion} frame={playback.frame} size={size} label={`${title} skeleton`} />
+      {view === 'posemap' && motion
+        ? <PoseMapCanvas motion={motion} frame={playback.frame} size={size} label={`${title} pose map`} />
+        : <SkeletonCanvas motion={motion} frame={playback.frame} size={size} label={`${title} skeleton`} />}
       <PlaybackControls playback={playback} frameCount={frameCount} fps={fps} />
+      <div className="inline view-toggle" role="group" aria-label="View">
+        {VIEWS.map(([v, name]) => (
+          <button key={v} type="button" className="small" aria-pressed={view === v} onClick={() => setView(v)}>{name}</button>
+        ))}
+      </div>
     </figure>
   );
 }
