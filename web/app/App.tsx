@@ -6,6 +6,7 @@ import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
 import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
+import { ExportPanel } from './ExportPanel';
 import { PRESETS } from '../export/framing';
 import type { Provenance } from '../export/motionJson';
 import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
@@ -226,6 +227,7 @@ export function App() {
           <Player motion={clipView} title="Dataset clip" caption={clip.caption} testId="clip-player" />
         )}
       </section>
+      {generated && <ExportPanel motion={generated.motion} name={generated.name} />}
       <HistoryPanel entries={history} current={generated?.historyId ?? null} onRestore={restore} />
       <ReconstructPanel client={client} manifest={manifest} clips={clips} />
     </main>

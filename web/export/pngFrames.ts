@@ -1,5 +1,6 @@
 // Pose-map frames as PNG files in one zip (the folder-of-images input AnimateDiff, ControlNet batch and
-// UniAnimate read). fflate loads only when an export runs.
+// UniAnimate read). fflate is in the page already (keypoint zips, imports), so it is imported plainly.
+import { zipSync } from 'fflate';
 import type { PoseMapStyle } from '../render/poseMap';
 import type { FramedMotion } from './framing';
 import { nextTask, poseCanvas } from './poseFrames';
@@ -8,7 +9,6 @@ import { nextTask, poseCanvas } from './poseFrames';
 export const frameFileName = (stem: string, k: number) => `${stem}_${String(k).padStart(5, '0')}.png`;
 
 export async function pngFramesZip(framed: FramedMotion, style: PoseMapStyle, stem: string, onProgress?: (done: number, total: number) => void): Promise<Uint8Array<ArrayBuffer>> {
-  const { zipSync } = await import('fflate');
   const { canvas, draw } = poseCanvas(framed, style);
   const entries: Record<string, Uint8Array> = {};
   for (let k = 0; k < framed.frameCount; k++) {
