@@ -69,4 +69,12 @@ test('a generated motion exports as PNG frames, MP4 (H.264) and WebM (VP9) at th
   expect(v).toMatchObject({ format: 'WebM', codec: 'vp9', size: [480, 832], frames: 81 });
   expect(v.duration).toBeCloseTo(81 / 16, 1);
   await expect(panel.getByTestId('export-status')).toContainText('done');
+
+  // A preset whose tool stores its frames with red and blue swapped switches the channels; the next one back.
+  await panel.getByLabel('Preset').selectOption('unianimate');
+  await expect(panel.getByLabel('Channels')).toHaveValue('bgr');
+  await expect(panel.getByLabel('Width')).toHaveValue('512');
+  await expect(panel.getByLabel('Height')).toHaveValue('768');
+  await panel.getByLabel('Preset').selectOption('animatediff');
+  await expect(panel.getByLabel('Channels')).toHaveValue('rgb');
 });

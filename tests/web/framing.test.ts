@@ -139,8 +139,10 @@ describe('PRESETS', () => {
     const sizes = Object.fromEntries(Object.entries(PRESETS).map(([id, p]) => [id, [p.framing.width, p.framing.height, p.framing.fps]]));
     expect(sizes).toMatchObject({
       'controlnet-512': [512, 512, 20], 'controlnet-768x512': [768, 512, 20], animatediff: [512, 512, 8],
-      mimicmotion: [576, 1024, 15], 'animate-anyone': [512, 784, 20], unianimate: [768, 512, 20],
+      mimicmotion: [576, 1024, 15], 'animate-anyone': [512, 784, 20], unianimate: [512, 768, 20],
     });
+    expect(PRESETS.unianimate.style).toEqual({ channels: 'bgr' });
+    expect(Object.entries(PRESETS).filter(([, p]) => p.style).map(([id]) => id)).toEqual(['unianimate']);
     // A motion of 2 s at 20 fps (41 frames) becomes 2 s at 15 fps: 31 frames.
     expect(frameMotion(walker(41), PRESETS.mimicmotion.framing).frameCount).toBe(31);
   });

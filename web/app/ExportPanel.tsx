@@ -52,6 +52,11 @@ export function ExportPanel({ motion, name, extraExports }: ExportPanelProps) {
     return () => { live = false; };
   }, [width, height, fps]);
 
+  function choosePreset(id: string) {
+    setPresetId(id);
+    setFraming(PRESETS[id].framing);
+    setStyle((s) => ({ ...s, channels: 'rgb', ...PRESETS[id].style }));
+  }
   const set = (patch: Partial<Framing>) => setFraming((f) => ({ ...f, ...patch }));
   const stem = `${name}_${presetId}_${width}x${height}`;
 
@@ -81,7 +86,7 @@ export function ExportPanel({ motion, name, extraExports }: ExportPanelProps) {
       <div className="row">
         <label className="field">
           Preset
-          <select value={presetId} onChange={(e) => { setPresetId(e.target.value); setFraming(PRESETS[e.target.value].framing); }}>
+          <select value={presetId} onChange={(e) => choosePreset(e.target.value)}>
             {Object.entries(PRESETS).map(([id, p]) => <option key={id} value={id}>{p.label}</option>)}
           </select>
         </label>

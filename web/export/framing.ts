@@ -2,6 +2,7 @@
 // Pure: a Motion in, canvas-pixel keypoints out; renderers and keypoint writers both start from here.
 import { JOINT_COUNT, VALUES_PER_FRAME, jointIndex } from '../contracts/skeleton';
 import type { Motion } from '../app/motion';
+import type { PoseMapStyle } from '../render/poseMap';
 
 export interface Framing {
   width: number;
@@ -27,17 +28,18 @@ export interface FramedMotion {
 }
 
 const BASE: Omit<Framing, 'width' | 'height' | 'fps'> = { margin: 0.08, anchor: 'ground', keepTravel: true, scale: 1 };
-const preset = (label: string, width: number, height: number, fps: number, frames?: number) =>
-  ({ label, framing: { ...BASE, width, height, fps, ...(frames ? { frames } : {}) }, ...(frames ? { frames } : {}) });
+const preset = (label: string, width: number, height: number, fps: number, frames?: number, style?: Partial<PoseMapStyle>) =>
+  ({ label, framing: { ...BASE, width, height, fps, ...(frames ? { frames } : {}) }, ...(frames ? { frames } : {}), ...(style ? { style } : {}) });
 
-/** Sizes and rates as each tool's code and docs use them (../docs/pose-export.md); width x height. */
-export const PRESETS: Record<string, { label: string; framing: Framing; frames?: number }> = {
+/** Sizes and rates as each tool's code and docs use them (docs/pose-export.md); width x height. */
+export const PRESETS: Record<string, { label: string; framing: Framing; frames?: number; /** how that tool's own pose frames are drawn */ style?: Partial<PoseMapStyle> }> = {
   'controlnet-512': preset('ControlNet 512x512', 512, 512, 20),
   'controlnet-768x512': preset('ControlNet 768x512', 768, 512, 20),
   animatediff: preset('AnimateDiff 512x512, 8 fps', 512, 512, 8),
   mimicmotion: preset('MimicMotion 576x1024, 15 fps', 576, 1024, 15),
   'animate-anyone': preset('Moore-AnimateAnyone 512x784', 512, 784, 20),
-  unianimate: preset('UniAnimate 768x512', 768, 512, 20),
+  // run_align_pose.py draws at H=768, W=512 and saves with cv2.imwrite, so its frames have red and blue swapped.
+  unianimate: preset('UniAnimate 512x768 (BGR)', 512, 768, 20, undefined, { channels: 'bgr' }),
   'wan-480': preset('Wan/VACE 480x832, 16 fps, 81 frames', 480, 832, 16, 81),
   'wan-720': preset('Wan/VACE 720x1280, 16 fps, 81 frames', 720, 1280, 16, 81),
 };
