@@ -95,15 +95,20 @@ test('each export opens again in the app and exports the same pixels; a bad file
   expect(await digest(page)).toBe(generated); // bit for bit
   expect(JSON.parse((await save(page, 'Motion JSON')).bytes.toString('utf8')).provenance).toEqual(doc.provenance);
 
-  for (const file of exports) {
+  const roundTrip = async (file: { name: string; bytes: Buffer }) => {
     await open(page, file);
-    const button = file.name.includes('openpose') ? 'OpenPose JSON (zip)' : file.name.includes('controlnet') ? 'ControlNet JSON (zip)' : 'ComfyUI POSE_KEYPOINT';
+    const button = file.name.endsWith('_openpose.zip') ? 'OpenPose JSON (zip)' : file.name.endsWith('_controlnet.zip') ? 'ControlNet JSON (zip)' : 'ComfyUI POSE_KEYPOINT';
     const before = keypoints(file), after = keypoints(await save(page, button));
     expect(after.length).toBe(before.length);
     let worst = 0;
     before.forEach((kp, t) => kp.forEach((v, i) => { worst = Math.max(worst, Math.abs(v - after[t][i])); }));
     expect(worst, file.name).toBeLessThan(0.5);
-  }
+  };
+  for (const file of exports) await roundTrip(file);
+  // At another frame rate (AnimateDiff, 8 fps) too: keypoint files open at the panel's rate.
+  await page.getByTestId('export-panel').getByLabel('Preset').selectOption({ label: 'AnimateDiff 512x512, 8 fps' });
+  await roundTrip(await save(page, 'OpenPose JSON (zip)'));
+  await expect(page.getByTestId('status')).toContainText('at 8 fps');
 
   const shown = await digest(page);
   await page.getByLabel('Open a motion or keypoint file').setInputFiles({ name: 'bad.json', mimeType: 'application/json', buffer: Buffer.from('{"version": 1.3, "people": [{"pose_keypoints_2d": [1, 2]}]}') });

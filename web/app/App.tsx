@@ -7,7 +7,7 @@ import { ClipPicker } from './ClipPicker';
 import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
 import { ExportPanel } from './ExportPanel';
-import { PRESETS } from '../export/framing';
+import { PRESETS, type Framing } from '../export/framing';
 import type { Provenance } from '../export/motionJson';
 import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
 import { KeypointExports } from './KeypointExports';
@@ -36,7 +36,6 @@ interface Generated {
   historyId?: number;
 }
 
-const EXPORT_PRESET = 'controlnet-512';
 
 export function App() {
   const { client, bundle } = useEngine(window.location.search);
@@ -49,8 +48,8 @@ export function App() {
   const [shared] = useState(() => parseShareUrl(window.location.search));
   const [autoRun, setAutoRun] = useState(false);
   const [history, setHistory] = useState<HistoryEntry[]>([]);
-  const [presetId, setPresetId] = useState(EXPORT_PRESET);
-  const framing = PRESETS[presetId].framing;
+  // The export panel's framing, kept here because keypoint files (no frame rate of their own) open at its rate.
+  const [exportFraming, setExportFraming] = useState<Framing>(PRESETS['controlnet-512'].framing);
 
   useEffect(() => {
     if (bundle.state === 'loading') setStatus({ kind: 'busy', message: bundle.message });
@@ -144,14 +143,14 @@ export function App() {
     if (files.length === 0 || !manifest) return;
     const label = files.length === 1 ? files[0].name : `${files.length} files`;
     try {
-      const file = await readMotionFiles(files, manifest.motion.fps, framing.fps);
+      const file = await readMotionFiles(files, manifest.motion.fps, exportFraming.fps);
       const stem = files[0].name.replace(/(\.motion)?\.(json|zip)$/i, '');
       setGenerated({
         motion: file.motion, summary: `${file.format} from ${label}, ${file.motion.frameCount} frames at ${file.motion.fps} fps`,
         name: stem, units: file.units,
         provenance: file.provenance ?? { source: 'imported', created: new Date().toISOString(), imported_from: `${label} (${file.format})` },
       });
-      setStatus({ kind: 'idle', message: `Opened ${label}: ${file.format}, ${file.motion.frameCount} frames.` });
+      setStatus({ kind: 'idle', message: `Opened ${label}: ${file.format}, ${file.motion.frameCount} frames at ${file.motion.fps} fps.` });
     } catch (err) {
       // The motion on screen stays; only the message changes.
       setStatus({ kind: 'error', message: `Could not open ${label}: ${(err as Error).message}` });
@@ -209,25 +208,17 @@ export function App() {
             </label>
             {generated?.shareUrl && <button type="button" onClick={() => copyLink(generated.shareUrl!)}>Copy link</button>}
           </div>
-          {generated && (
-            <>
-              <label className="field">
-                <span>Keypoint canvas</span>
-                <select value={presetId} onChange={(e) => setPresetId(e.target.value)}>
-                  {Object.entries(PRESETS).map(([id, p]) => <option key={id} value={id}>{p.label}</option>)}
-                </select>
-              </label>
-              <KeypointExports motion={generated.motion} framing={framing} name={generated.name} provenance={generated.provenance}
-                units={generated.units ?? bundleUnits}
-                caption={generated.provenance.prompt} />
-            </>
-          )}
         </div>
         {clip && clipView && (
           <Player motion={clipView} title="Dataset clip" caption={clip.caption} testId="clip-player" />
         )}
       </section>
-      {generated && <ExportPanel motion={generated.motion} name={generated.name} />}
+      {generated && (
+        <ExportPanel motion={generated.motion} name={generated.name} extraExports={(framing, stem) => (
+          <KeypointExports motion={generated.motion} framing={framing} name={generated.name} stem={stem} onFraming={setExportFraming}
+            provenance={generated.provenance} units={generated.units ?? bundleUnits} caption={generated.provenance.prompt} />
+        )} />
+      )}
       <HistoryPanel entries={history} current={generated?.historyId ?? null} onRestore={restore} />
       <ReconstructPanel client={client} manifest={manifest} clips={clips} />
     </main>

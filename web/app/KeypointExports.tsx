@@ -1,5 +1,6 @@
 // Downloads of a motion as data: our motion file (motion units + provenance) and the keypoint formats other
 // tools read (canvas pixels of the export framing).
+import { useEffect } from 'react';
 import type { Motion } from './motion';
 import { download } from './download';
 import { frameMotion, type Framing } from '../export/framing';
@@ -10,16 +11,20 @@ import { zipFiles } from '../export/zip';
 export interface KeypointExportsProps {
   motion: Motion;
   framing: Framing;
-  /** File name stem, e.g. "motionscribe-42". */
+  /** File name stem, e.g. "motionscribe-42"; keypoint files add the canvas size unless `stem` is given. */
   name: string;
+  stem?: string;
+  /** Told the framing in use, so imports of keypoint files (which carry no frame rate) read them at its rate. */
+  onFraming?: (framing: Framing) => void;
   provenance?: Provenance;
   units?: string;
   caption?: string;
 }
 
-export function KeypointExports({ motion, framing, name, provenance, units, caption }: KeypointExportsProps) {
+export function KeypointExports({ motion, framing, name, stem: fixedStem, onFraming, provenance, units, caption }: KeypointExportsProps) {
+  useEffect(() => onFraming?.(framing), [framing, onFraming]);
   const framed = () => frameMotion(motion, framing);
-  const stem = `${name}_${framing.width}x${framing.height}`;
+  const stem = fixedStem ?? `${name}_${framing.width}x${framing.height}`;
   return (
     <div className="row keypoint-exports" data-testid="keypoint-exports">
       <button type="button" onClick={() => download(JSON.stringify(motionDocument(motion, { units, caption, provenance })), `${name}.motion.json`, 'application/json')}>
