@@ -41,6 +41,7 @@ test('a generated motion exports as PNG frames, MP4 (H.264) and WebM (VP9) at th
   const panel = page.getByTestId('export-panel');
   await panel.getByLabel('Preset').selectOption('wan-480');
   await expect(panel.getByLabel('Frames (0 = all)')).toHaveValue('81');
+  await expect(panel.getByLabel('Channels')).toHaveValue('bgr');
   // Chromium here encodes both; a browser that cannot would show why instead of a live button.
   await expect(panel.getByRole('button', { name: 'MP4 (H.264)' })).toBeEnabled();
   await expect(panel.getByRole('button', { name: 'WebM (VP9)' })).toBeEnabled();
@@ -70,11 +71,11 @@ test('a generated motion exports as PNG frames, MP4 (H.264) and WebM (VP9) at th
   expect(v.duration).toBeCloseTo(81 / 16, 1);
   await expect(panel.getByTestId('export-status')).toContainText('done');
 
-  // A preset whose tool stores its frames with red and blue swapped switches the channels; the next one back.
+  // Presets set the channels their tool's own pose frames have: UniAnimate swapped, AnimateDiff not.
   await panel.getByLabel('Preset').selectOption('unianimate');
-  await expect(panel.getByLabel('Channels')).toHaveValue('bgr');
   await expect(panel.getByLabel('Width')).toHaveValue('512');
   await expect(panel.getByLabel('Height')).toHaveValue('768');
+  await expect(panel.getByLabel('Channels')).toHaveValue('bgr');
   await panel.getByLabel('Preset').selectOption('animatediff');
   await expect(panel.getByLabel('Channels')).toHaveValue('rgb');
 });

@@ -142,7 +142,7 @@ describe('PRESETS', () => {
       mimicmotion: [576, 1024, 15], 'animate-anyone': [512, 784, 20], unianimate: [512, 768, 20],
     });
     expect(PRESETS.unianimate.style).toEqual({ channels: 'bgr' });
-    expect(Object.entries(PRESETS).filter(([, p]) => p.style).map(([id]) => id)).toEqual(['unianimate']);
+    expect(Object.entries(PRESETS).filter(([, p]) => p.style).map(([id]) => id)).toEqual(['unianimate', 'wan-480', 'wan-720']);
     // A motion of 2 s at 20 fps (41 frames) becomes 2 s at 15 fps: 31 frames.
     expect(frameMotion(walker(41), PRESETS.mimicmotion.framing).frameCount).toBe(31);
   });

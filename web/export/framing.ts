@@ -40,8 +40,9 @@ export const PRESETS: Record<string, { label: string; framing: Framing; frames?:
   'animate-anyone': preset('Moore-AnimateAnyone 512x784', 512, 784, 20),
   // run_align_pose.py draws at H=768, W=512 and saves with cv2.imwrite, so its frames have red and blue swapped.
   unianimate: preset('UniAnimate 512x768 (BGR)', 512, 768, 20, undefined, { channels: 'bgr' }),
-  'wan-480': preset('Wan/VACE 480x832, 16 fps, 81 frames', 480, 832, 16, 81),
-  'wan-720': preset('Wan/VACE 720x1280, 16 fps, 81 frames', 720, 1280, 16, 81),
+  // VACE's pose annotator reverses its drawing's channels ([..., ::-1]) before imageio writes the video.
+  'wan-480': preset('Wan/VACE 480x832, 16 fps, 81 frames (BGR)', 480, 832, 16, 81, { channels: 'bgr' }),
+  'wan-720': preset('Wan/VACE 720x1280, 16 fps, 81 frames (BGR)', 720, 1280, 16, 81, { channels: 'bgr' }),
 };
 
 const R_HIP = jointIndex('right_hip');
