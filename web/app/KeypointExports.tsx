@@ -36,7 +36,7 @@ export function KeypointExports({ motion, framing, name, stem: fixedStem, onFram
       <button type="button" onClick={() => download(zipFiles(controlNetFiles(framed(), name)) as Uint8Array<ArrayBuffer>, `${stem}_controlnet.zip`, 'application/zip')}>
         ControlNet JSON (zip)
       </button>
-      <button type="button" onClick={() => download(comfyUiFile(framed(), stem).text, `${stem}_pose_keypoint.json`, 'application/json')}>
+      <button type="button" onClick={() => { const f = comfyUiFile(framed(), `${stem}_pose_keypoint`); download(f.text, f.name, 'application/json'); }}>
         ComfyUI POSE_KEYPOINT
       </button>
     </div>
