@@ -2,7 +2,7 @@
 // tests/python/test_posemap_controlnet.py on the goldens e2e/posemap.spec.ts writes).
 import { describe, expect, it } from 'vitest';
 import { JOINT_COLORS, LIMB_COLORS } from '../../web/contracts/skeleton';
-import { blankImage, ellipse2Poly, fillCircle } from '../../web/render/cvRaster';
+import { blankImage, ellipse2Poly, fillCircle, resizeLinear } from '../../web/render/cvRaster';
 import { drawingSize, renderPoseMap } from '../../web/render/poseMap';
 
 function colourCounts(rgba: Uint8ClampedArray): Map<string, number> {
@@ -28,6 +28,12 @@ describe('OpenCV integer drawing', () => {
     expect(pts.at(-1)).toEqual(pts[0]);
     expect(pts.length).toBeLessThan(361);
     for (let i = 1; i < pts.length; i++) expect(pts[i]).not.toEqual(pts[i - 1]);
+  });
+
+  it('resizes as cv2.resize INTER_LINEAR: half-pixel centres, clamped edges', () => {
+    const src = { width: 2, height: 1, data: new Uint8Array([0, 0, 0, 100, 100, 100]) };
+    const up = resizeLinear(src, 4, 1);
+    expect(Array.from(up.data.filter((_, i) => i % 3 === 0))).toEqual([0, 25, 75, 100]);
   });
 });
 
