@@ -27,14 +27,19 @@ export async function encodePoseVideo(framed: FramedMotion, style: PoseMapStyle,
   const source = new CanvasSource(canvas, { codec: VIDEO_KINDS[kind].codec, quality: QUALITY_HIGH, keyFrameInterval: 1 });
   output.addVideoTrack(source, { frameRate: framed.fps });
   await output.start();
-  for (let k = 0; k < framed.frameCount; k++) {
-    draw(k);
-    await source.add(k / framed.fps, 1 / framed.fps);
-    onProgress?.(k + 1, framed.frameCount);
-    if (k % 8 === 7) await nextTask();
+  try {
+    for (let k = 0; k < framed.frameCount; k++) {
+      draw(k);
+      await source.add(k / framed.fps, 1 / framed.fps);
+      onProgress?.(k + 1, framed.frameCount);
+      if (k % 8 === 7) await nextTask();
+    }
+    source.close();
+    await output.finalize();
+  } catch (err) {
+    await output.cancel(); // frees the encoder
+    throw err;
   }
-  source.close();
-  await output.finalize();
   if (!target.buffer) throw new Error('The video encoder produced no file');
   return new Uint8Array(target.buffer);
 }
