@@ -34,6 +34,13 @@ interface Generated {
   /** The link that regenerates it (generated motions only). */
   shareUrl?: string;
   historyId?: number;
+  /** Title of the generator that made it (from the result's generator id, not the form's current choice). */
+  generatorTitle?: string;
+}
+
+/** The manifest title of the generator a result names, or the id itself when the manifest has no such one. */
+function generatorTitle(generators: readonly { id: string; title: string }[], id: string): string {
+  return generators.find((g) => g.id === id)?.title ?? id;
 }
 
 
@@ -109,12 +116,13 @@ export function App() {
       const provenance = generationProvenance(request, result, spec, manifest);
       const shareUrl = formatShareUrl(window.location.href, values, spec.kind === 'masked');
       window.history.replaceState(null, '', shareUrl);
+      const madeBy = generatorTitle(manifest.generators, result.generator);
       const entry: HistoryEntry = {
-        id: (history[0]?.id ?? 0) + 1, prompt: values.text, generatorTitle: spec.title, seed: result.seed, motion,
+        id: (history[0]?.id ?? 0) + 1, prompt: values.text, generatorTitle: madeBy, seed: result.seed, motion,
         values, summary, provenance, shareUrl,
       };
       setHistory((h) => withEntry(h, entry));
-      setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id });
+      setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id, generatorTitle: madeBy });
       setStatus({
         kind: 'idle',
         message: `Generated ${summary} in ${t.total_ms.toFixed(0)} ms (text ${t.text_ms.toFixed(0)}, tokens ${t.generate_ms.toFixed(0)}, decode ${t.decode_ms.toFixed(0)}).`,
@@ -132,7 +140,7 @@ export function App() {
     window.history.replaceState(null, '', entry.shareUrl);
     setGenerated({
       motion: entry.motion, summary: entry.summary, name: `motionscribe-${entry.seed}`, provenance: entry.provenance,
-      shareUrl: entry.shareUrl, historyId: entry.id,
+      shareUrl: entry.shareUrl, historyId: entry.id, generatorTitle: entry.generatorTitle,
     });
     setStatus({ kind: 'idle', message: `Restored "${entry.prompt}" (${entry.generatorTitle}, seed ${entry.seed}).` });
   }
@@ -200,7 +208,9 @@ export function App() {
       {clipError && <p className="error" role="alert">{clipError}</p>}
       <section className="players">
         <div className="generated" data-testid="generated" data-digest={generated ? motionDigest(generated.motion) : undefined}>
-          <Player motion={generated?.motion ?? null} title="Generated" caption={generated?.summary} testId="generated-player" />
+          <Player motion={generated?.motion ?? null} title="Generated"
+            caption={generated ? (generated.generatorTitle ? `${generated.generatorTitle} · ${generated.summary}` : generated.summary) : undefined}
+            testId="generated-player" />
           <div className="row">
             <label className="field">
               <span>Open a motion or keypoint file (JSON or zip)</span>

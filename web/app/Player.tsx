@@ -23,20 +23,29 @@ export function Player({ motion, title, caption, size = 400, autoPlay = true, te
   const fps = motion?.fps ?? 20;
   const playback = usePlayback(frameCount, fps, autoPlay, motion);
   const [view, setView] = useState<View>('skeleton');
+  const [trail, setTrail] = useState(false);
+  const [labels, setLabels] = useState(false);
+  const skeleton = view === 'skeleton' || !motion;
   return (
     <figure className="player" data-testid={testId}>
       <figcaption>
         <strong>{title}</strong>
         {caption && <span className="muted"> · {caption}</span>}
       </figcaption>
-      {view === 'posemap' && motion
-        ? <PoseMapCanvas motion={motion} frame={playback.frame} size={size} label={`${title} pose map`} />
-        : <SkeletonCanvas motion={motion} frame={playback.frame} size={size} label={`${title} skeleton`} />}
+      {skeleton
+        ? <SkeletonCanvas motion={motion} frame={playback.frame} size={size} label={`${title} skeleton`} trail={trail} labels={labels} />
+        : <PoseMapCanvas motion={motion} frame={playback.frame} size={size} label={`${title} pose map`} />}
       <PlaybackControls playback={playback} frameCount={frameCount} fps={fps} />
       <div className="inline view-toggle" role="group" aria-label="View">
         {VIEWS.map(([v, name]) => (
           <button key={v} type="button" className="small" aria-pressed={view === v} onClick={() => setView(v)}>{name}</button>
         ))}
+        {/* The pose map is ControlNet's picture exactly as exported: the overlays belong to the skeleton view only. */}
+        <button type="button" className="small" aria-pressed={trail} disabled={!skeleton} onClick={() => setTrail(!trail)}
+          title="Onion skin: earlier frames drawn faded behind the current one">Trail</button>
+        <button type="button" className="small" aria-pressed={labels} disabled={!skeleton} onClick={() => setLabels(!labels)}>
+          Joint labels
+        </button>
       </div>
     </figure>
   );

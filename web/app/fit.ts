@@ -33,3 +33,12 @@ export function fitTransform(bounds: Bounds, width: number, height: number, flip
 export function toCanvas(t: Transform, x: number, y: number): [number, number] {
   return [t.offsetX + x * t.scale, t.flipY ? t.offsetY - y * t.scale : t.offsetY + y * t.scale];
 }
+
+/**
+ * A canvas's backing-store size for a square displayed at `cssSize` CSS pixels: CSS size x devicePixelRatio
+ * (capped at `maxDpr`, so a 3x phone does not draw 9x the pixels), at least 1.
+ */
+export function backingSize(cssSize: number, devicePixelRatio: number, maxDpr = 2): number {
+  const dpr = Number.isFinite(devicePixelRatio) && devicePixelRatio > 0 ? Math.min(maxDpr, devicePixelRatio) : 1;
+  return Math.max(1, Math.round(cssSize * dpr));
+}
