@@ -79,8 +79,21 @@ export function drawFrame(
     ctx.font = `${options.labelSize}px system-ui, sans-serif`;
     ctx.textBaseline = 'middle';
     ctx.fillStyle = '#fff';
+    ctx.strokeStyle = '#000';
+    ctx.lineWidth = options.labelSize / 4;
+    ctx.lineJoin = 'round';
+    // Each name on the outer side of its joint (left of the body's middle: to the left), so names cross fewer limbs.
+    const xs = points.filter((p): p is [number, number] => p !== null).map((p) => p[0]);
+    const middle = xs.reduce((a, b) => a + b, 0) / Math.max(1, xs.length);
+    const gap = style.jointRadius + options.labelSize / 4;
     points.forEach((p, j) => {
-      if (p) ctx.fillText(JOINT_NAMES[j], p[0] + style.jointRadius + 2, p[1]);
+      if (!p) return;
+      const left = p[0] < middle;
+      ctx.textAlign = left ? 'right' : 'left';
+      const x = left ? p[0] - gap : p[0] + gap;
+      ctx.strokeText(JOINT_NAMES[j], x, p[1]);
+      ctx.fillText(JOINT_NAMES[j], x, p[1]);
     });
+    ctx.textAlign = 'start';
   }
 }
