@@ -12,7 +12,7 @@ import type { Provenance } from '../export/motionJson';
 import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
 import { KeypointExports } from './KeypointExports';
 import { makeMotion, motionDigest, type Motion } from './motion';
-import { readMotionFiles } from './motionFile';
+import { readMotionFiles, takeChosenFiles } from './motionFile';
 import { generationProvenance } from './provenance';
 import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
@@ -146,10 +146,9 @@ export function App() {
   }
 
   async function openFile(event: ChangeEvent<HTMLInputElement>) {
-    const files = Array.from(event.target.files ?? []);
-    event.target.value = ''; // choosing the same files again must fire again
-    if (files.length === 0 || !manifest) return;
-    const label = files.length === 1 ? files[0].name : `${files.length} files`;
+    const chosen = takeChosenFiles(event.target);
+    if (!chosen || !manifest) return;
+    const { files, label } = chosen;
     try {
       const file = await readMotionFiles(files, manifest.motion.fps, exportFraming.fps);
       const stem = files[0].name.replace(/(\.motion)?\.(json|zip)$/i, '');

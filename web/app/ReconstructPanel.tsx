@@ -8,7 +8,7 @@ import { clipMotion, type Clip } from './clips';
 import { ComparePlayer } from './ComparePlayer';
 import { describeError } from './errors';
 import { makeMotion, type Motion } from './motion';
-import { motionFileText, readMotionFiles } from './motionFile';
+import { motionFileText, readMotionFiles, takeChosenFiles } from './motionFile';
 
 interface Source { motion: Motion; label: string }
 
@@ -58,10 +58,9 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
   }
 
   async function upload(event: ChangeEvent<HTMLInputElement>) {
-    const files = Array.from(event.target.files ?? []);
-    event.target.value = ''; // choosing the same file again must fire again
-    if (files.length === 0 || !manifest) return;
-    const name = files.length === 1 ? files[0].name : `${files.length} files`;
+    const chosen = takeChosenFiles(event.target);
+    if (!chosen || !manifest) return;
+    const { files, label: name } = chosen;
     try {
       // Keypoint files carry no frame rate: read at the bundle's, the rate the tokenizers need.
       const parsed = await readMotionFiles(files, manifest.motion.fps);

@@ -168,6 +168,15 @@ function unzipEntries(name: string, bytes: Uint8Array): Entry[] {
  * Keypoint files carry no frame rate: they are read at `keypointFps` (the app passes its export framing's rate,
  * so files exported with it come back at their own speed); motion files without "fps" at `defaultFps`.
  */
+/** The files a file input holds, and a label for messages; the input is cleared so choosing the same files
+ * again fires again. Null when nothing was chosen. */
+export function takeChosenFiles(input: HTMLInputElement): { files: File[]; label: string } | null {
+  const files = Array.from(input.files ?? []);
+  input.value = '';
+  if (files.length === 0) return null;
+  return { files, label: files.length === 1 ? files[0].name : `${files.length} files` };
+}
+
 export async function readMotionFiles(files: (Blob & { name: string })[], defaultFps: number, keypointFps = defaultFps): Promise<MotionFile> {
   if (files.length === 0) throw new MotionFileError('No file was chosen');
   const size = files.reduce((s, f) => s + f.size, 0);
