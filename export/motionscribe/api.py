@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from . import sampling, step_functions
+from .requests import RequestError, check_prompt, check_prompt_tokens, check_sampling, check_seconds, check_seed, \
+    check_token_count
 from .manifest import validate_bundle
 from .onnx_export import session
 from .sampling import SamplerSettings
@@ -38,11 +40,15 @@ class GeneratedMotion:
     generator: str
     seed: int
     settings: SamplerSettings
+    # The seconds asked for, when they fell outside 1..max_tokens tokens and were clamped to the nearest
+    # (the browser clamps the same way, web/engine/duration.ts); None when the duration was kept as asked.
+    clamped_from: float | None = None
 
 
 def token_count_for_seconds(seconds: float, fps: float, downsample: int, max_tokens: int) -> int:
-    """round(seconds * fps / downsample), clamped to 1..max_tokens (web/engine/duration.ts)."""
-    return max(1, min(max_tokens, round(seconds * fps / downsample)))
+    """round(seconds * fps / downsample), clamped to 1..max_tokens (web/engine/duration.ts); seconds that are
+    not a positive finite number raise RequestError."""
+    return max(1, min(max_tokens, round(check_seconds(seconds) * fps / downsample)))
 
 
 class Bundle:
@@ -65,11 +71,15 @@ class Bundle:
         te = self.manifest["text_encoder"]
         tokenizer = Tokenizer.from_file(str(self.folder / te["tokenizer_dir"] / "tokenizer.json"))
         tokenizer.no_padding()  # tokenizer.json pads to 128; the app feeds one unpadded prompt
-        tokenizer.enable_truncation(te["max_tokens"])
+        tokenizer.no_truncation()  # a prompt over max_tokens is refused (encode_text), never silently cut
         return tokenizer
 
     def encode_text(self, text: str) -> Text:
+        """Tokenizes and encodes one prompt as the app does (web/engine/text.ts): a blank prompt, or one longer
+        than the text encoder's max_tokens, raises RequestError."""
+        check_prompt(text)
         encoding = self._text_tokenizer.encode(text)
+        check_prompt_tokens(len(encoding.ids), self.manifest["text_encoder"]["max_tokens"])
         ids = np.asarray([encoding.ids], np.int64)
         mask = np.asarray([encoding.attention_mask], np.int64)
         states, sentence = self.session(self.manifest["text_encoder"]["onnx"]).run(
@@ -119,10 +129,12 @@ class Bundle:
             if logits is None:
                 raise ValueError(f"generator {gen['id']} has no length estimator; give seconds or token_count")
             token_count = sampling.auto_length(logits, gen["max_tokens"])
+        check_token_count(token_count, gen["max_tokens"])
         model_fn = step_functions.OrtMaskedModel(self.session(gen["onnx"]), text.token_states, text.mask, guided)
         return sampling.generate_masked(model_fn, n_tokens=token_count, columns=tok["columns"],
                                         codebook_size=tok["codebook_size"], special_tokens=gen["special_tokens"],
-                                        seed=seed, settings=settings, kept=kept, editable=editable)
+                                        seed=seed, settings=settings, kept=kept, editable=editable,
+                                        max_tokens=gen["max_tokens"])
 
     def decode(self, tokenizer_id: str, tokens: np.ndarray) -> np.ndarray:
         tok = self.tokenizer(tokenizer_id)
@@ -134,12 +146,30 @@ class Bundle:
                  token_count: int | None = None, seed: int = 0, **sampling_overrides) -> GeneratedMotion:
         """Text to motion as the app's engine does it: `seconds` "auto" or a duration, or an exact
         token_count; sampling overrides (temperature, top_k, top_p, guidance_scale, steps) over the
-        generator's manifest defaults."""
+        generator's manifest defaults.
+
+        The request keeps the browser's rules (motionscribe.requests), checked before any model runs, each
+        refusal a RequestError naming the limit: a blank prompt or one over the text encoder's max_tokens;
+        seconds that are not a positive finite number; a token_count outside 1..max_tokens; a seed that is not
+        a whole number; sampling settings out of range. Seconds longer (or shorter) than the generator's
+        1..max_tokens tokens are clamped to the nearest, as the browser does, and the motion's clamped_from
+        records the seconds asked for."""
         gen = self.generator(generator)
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
+        check_sampling(settings)
+        seed = check_seed(seed)
+        check_prompt(text)
         tok = self.tokenizer(gen["tokenizer"])
         fps = float(self.manifest["motion"]["fps"])
-        if token_count is None and seconds != "auto":
-            token_count = token_count_for_seconds(float(seconds), fps, tok["downsample"], gen["max_tokens"])
+        clamped_from = None
+        if token_count is not None:
+            token_count = check_token_count(token_count, gen["max_tokens"])
+        elif seconds != "auto":
+            if isinstance(seconds, str):
+                raise RequestError(f'Duration must be "auto" or a positive number of seconds, got {seconds!r}')
+            token_count = token_count_for_seconds(seconds, fps, tok["downsample"], gen["max_tokens"])
+            if token_count != round(float(seconds) * fps / tok["downsample"]):
+                clamped_from = float(seconds)
         codes = self.tokens(gen, self.encode_text(text), settings, seed, token_count)
-        return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings)
+        return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings,
+                               clamped_from)

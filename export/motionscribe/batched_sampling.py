@@ -14,6 +14,7 @@ from .models.ar.transformer import ARStep, ARTextKV, ARTransformer
 from .models.attention import attend
 from .models.length_estimator import LengthEstimator
 from .models.mask_transformer.transformer import MaskedTransformer
+from .requests import check_token_count
 from .sampling import SamplerSettings, auto_length, min_auto_tokens
 from .step_functions import write_slot
 
@@ -160,10 +161,9 @@ def length_logits(estimator: LengthEstimator | None, sentence: np.ndarray, max_t
 
 
 def check_counts(n_tokens: Sequence[int], max_tokens: int) -> torch.Tensor:
-    counts = torch.tensor([int(n) for n in n_tokens])
-    if int(counts.min()) < 1 or int(counts.max()) > max_tokens:
-        raise ValueError(f"n_tokens must be in 1..{max_tokens}")
-    return counts
+    """Each row's token count, checked as motionscribe.requests.check_token_count checks one."""
+    return torch.tensor([check_token_count(int(n) if isinstance(n, torch.Tensor) else n, max_tokens)
+                         for n in n_tokens])
 
 
 class ARSampler:

@@ -12,6 +12,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .requests import check_sampling, check_token_count
+
 _U32 = 0xFFFFFFFF
 NEG_INF = float("-inf")
 POS_INF = float("inf")
@@ -149,8 +151,9 @@ def generate_autoregressive(step_fn: ARStepFn, *, special_tokens: dict, max_toke
     """Codes of one generation. Fixed duration (n_tokens) emits n_tokens codes; auto duration (n_tokens None)
     stops at `end`, which is banned before `min_tokens` codes (at least 1: see min_auto_tokens)."""
     end, begin, pad = special_tokens["end"], special_tokens["begin"], special_tokens["pad"]
-    if n_tokens is not None and not 1 <= n_tokens <= max_tokens:
-        raise ValueError(f"n_tokens must be in 1..{max_tokens}")
+    if n_tokens is not None:
+        check_token_count(n_tokens, max_tokens)
+    check_sampling(settings)
     floor = n_tokens if n_tokens is not None else max(1, min(int(min_tokens), max_tokens))
     rng = rng or Mulberry32(seed)
     codes: list[int] = []
@@ -200,11 +203,16 @@ MaskedFn = Callable[[np.ndarray], np.ndarray]
 def generate_masked(model_fn: MaskedFn, *, n_tokens: int, columns: int, codebook_size: int, special_tokens: dict,
                     seed: int, settings: SamplerSettings, kept: np.ndarray | None = None,
                     editable: np.ndarray | None = None, rng: Mulberry32 | None = None,
-                    trace: list | None = None) -> np.ndarray:
+                    trace: list | None = None, max_tokens: int | None = None) -> np.ndarray:
     """MoMask-style decoding of an [n_tokens, columns] code map; `kept`/`editable` give inpainting.
+
+    n_tokens must be a whole number in 1..max_tokens (the generator's; no upper limit when max_tokens is
+    None), refused with a RequestError before model_fn runs, as are sampling settings out of range.
 
     `trace`, if given, receives one dict per step: the flat positions masked and the ids drawn there.
     """
+    check_token_count(n_tokens, max_tokens)
+    check_sampling(settings)
     mask_id = special_tokens["mask"]
     size = n_tokens * columns
     if editable is None:

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 from motionscribe.text.export import export_fp32
+from motionscribe.requests import RequestError
 from motionscribe.text.minilm import MAX_TOKENS, SentenceEncoder, model_dir, tokenize
 
 torch.set_num_threads(1)
@@ -40,9 +41,19 @@ def test_sentence_embedding_is_normalised_mask_mean(encoder):
     np.testing.assert_allclose(sentence[2], alone[0], atol=1e-6)
 
 
-def test_truncates_to_max_tokens(encoder):
-    ids, _ = tokenize(encoder.tokenizer, ["walk " * 200])
+def test_refuses_text_over_max_tokens_and_blank_text(encoder):
+    """As the app does (web/engine/text.ts): a text over MAX_TOKENS is refused, naming the limit, not cut."""
+    at_limit = "walk " * (MAX_TOKENS - 2)                # + [CLS] and [SEP]
+    ids, _ = tokenize(encoder.tokenizer, [at_limit, "a person walks"])
     assert ids.shape[1] == MAX_TOKENS and ids[0, 0] == 101 and ids[0, -1] == 102
+    with pytest.raises(RequestError, match=f"202 tokens long; this model reads at most {MAX_TOKENS} "):
+        tokenize(encoder.tokenizer, ["a person walks", "walk " * 200])
+    with pytest.raises(RequestError, match=f"at most {MAX_TOKENS}"):
+        encoder.encode(["walk " * 200])
+    ids, _ = tokenize(encoder.tokenizer, [at_limit])       # the refusal left truncation as it was
+    assert encoder.tokenizer.truncation["max_length"] == MAX_TOKENS
+    with pytest.raises(RequestError, match="Type a description"):
+        encoder.encode_tokens(["a person walks", "  "])
 
 
 def test_fp32_onnx_matches_torch(encoder, tmp_path):
