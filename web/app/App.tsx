@@ -4,6 +4,7 @@ import { secondsForTokenCount, tokenTiming } from '../engine/duration';
 import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
+import { EditPanel, type EditSource } from './EditPanel';
 import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
 import { ExportPanel } from './ExportPanel';
@@ -36,7 +37,13 @@ interface Generated {
   historyId?: number;
   /** Title of the generator that made it (from the result's generator id, not the form's current choice). */
   generatorTitle?: string;
+  /** A masked generator's result and request, which the edit panel regenerates spans and parts of. */
+  edit?: EditSource;
+  /** The edit panel's key: a new one (a new generation or a restore) starts a new undo history. */
+  editKey?: number;
 }
+
+let editKeys = 0;
 
 /** The manifest title of the generator a result names, or the id itself when the manifest has no such one. */
 function generatorTitle(generators: readonly { id: string; title: string }[], id: string): string {
@@ -119,10 +126,11 @@ export function App() {
       const madeBy = generatorTitle(manifest.generators, result.generator);
       const entry: HistoryEntry = {
         id: (history[0]?.id ?? 0) + 1, prompt: values.text, generatorTitle: madeBy, seed: result.seed, motion,
-        values, summary, provenance, shareUrl,
+        values, summary, provenance, shareUrl, edit: spec.kind === 'masked' ? { result, request } : undefined,
       };
       setHistory((h) => withEntry(h, entry));
-      setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id, generatorTitle: madeBy });
+      setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id, generatorTitle: madeBy,
+        edit: entry.edit, editKey: ++editKeys });
       setStatus({
         kind: 'idle',
         message: `Generated ${summary} in ${t.total_ms.toFixed(0)} ms (text ${t.text_ms.toFixed(0)}, tokens ${t.generate_ms.toFixed(0)}, decode ${t.decode_ms.toFixed(0)}).`,
@@ -140,7 +148,7 @@ export function App() {
     window.history.replaceState(null, '', entry.shareUrl);
     setGenerated({
       motion: entry.motion, summary: entry.summary, name: `motionscribe-${entry.seed}`, provenance: entry.provenance,
-      shareUrl: entry.shareUrl, historyId: entry.id, generatorTitle: entry.generatorTitle,
+      shareUrl: entry.shareUrl, historyId: entry.id, generatorTitle: entry.generatorTitle, edit: entry.edit, editKey: ++editKeys,
     });
     setStatus({ kind: 'idle', message: `Restored "${entry.prompt}" (${entry.generatorTitle}, seed ${entry.seed}).` });
   }
@@ -217,6 +225,14 @@ export function App() {
             </label>
             {generated?.shareUrl && <button type="button" onClick={() => copyLink(generated.shareUrl!)}>Copy link</button>}
           </div>
+          {generated && manifest && (
+            <EditPanel key={generated.editKey ?? 0} source={generated.edit ?? null} client={client} manifest={manifest}
+              onResult={(result, message) => {
+                setGenerated((g) => g && { ...g, motion: makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis) });
+                setStatus({ kind: 'idle', message });
+              }}
+              onError={(message) => setStatus({ kind: 'error', message })} />
+          )}
         </div>
         {clip && clipView && (
           <Player motion={clipView} title="Dataset clip" caption={clip.caption} testId="clip-player" />

@@ -5,6 +5,7 @@ import { fitTransform, motionBounds } from './fit';
 import type { Motion } from './motion';
 import type { Provenance } from '../export/motionJson';
 import type { FormValues } from './settings';
+import type { EditSource } from './EditPanel';
 
 export interface HistoryEntry {
   id: number;
@@ -17,6 +18,8 @@ export interface HistoryEntry {
   summary: string;
   provenance: Provenance;
   shareUrl: string;
+  /** A masked generator's result and request, so a restored motion can still be edited. */
+  edit?: EditSource;
 }
 
 export const MAX_HISTORY = 24;

@@ -1,0 +1,72 @@
+// Span and part editing (issue #17 item 1) on the fixture bundle's masked generator: only the selected
+// token steps x body part change, and undo/redo restore either token map exactly.
+import { expect, test, type Page } from '@playwright/test';
+
+async function tokens(page: Page): Promise<number[]> {
+  const attr = await page.getByTestId('edit-panel').getAttribute('data-tokens');
+  return (attr ?? '').split(',').map(Number);
+}
+
+test('a span and one body part regenerate alone; undo and redo restore the token maps', async ({ page }) => {
+  await page.goto('/?models=fixtures');
+  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
+
+  // An AR motion cannot be edited.
+  await page.getByLabel('Generator').selectOption('ar_conv2d');
+  await page.getByRole('radio').nth(1).check();
+  await page.getByLabel('Seconds').fill('4');
+  await page.getByLabel('Describe a motion').fill('a person walks forward and waves');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible({ timeout: 90_000 });
+  await expect(page.getByTestId('edit-unavailable')).toHaveText('Editing needs a motion made by the masked generator.');
+
+  await page.getByLabel('Generator').selectOption('masked_joint2d');
+  await page.getByRole('radio').nth(1).check();
+  await page.getByLabel('Seconds').fill('4');
+  await page.getByRole('spinbutton', { name: 'Seed' }).fill('7');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const panel = page.getByTestId('edit-panel');
+  await expect(panel).toHaveAttribute('data-columns', '6');
+  const before = await tokens(page);
+  const C = 6;
+  const T = before.length / C;
+  expect(T).toBe(20); // 4 s at 20 fps, 4 frames a token
+
+  // Steps 5..11, left arm (column 4 of right leg | right arm | head | torso | left arm | left leg).
+  await panel.getByLabel('Edit from step').fill('5');
+  await panel.getByLabel('Edit to step').fill('12');
+  await panel.getByLabel('left arm').check();
+  await panel.getByLabel('Edit variant').fill('12345');
+  const digestBefore = await page.getByTestId('generated').getAttribute('data-digest');
+  await panel.getByRole('button', { name: 'Resample selection' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '1');
+  const after = await tokens(page);
+  expect(after.length).toBe(before.length);
+  let changedInside = 0;
+  for (let t = 0; t < T; t++) {
+    for (let c = 0; c < C; c++) {
+      const i = t * C + c;
+      const inside = t >= 5 && t < 12 && c === 4;
+      if (!inside) expect(after[i], `token ${t},${c} outside the selection`).toBe(before[i]);
+      else if (after[i] !== before[i]) changedInside++;
+    }
+  }
+  expect(changedInside).toBeGreaterThan(0);
+  await expect(page.getByTestId('edit-changed')).toHaveText(/^frames \d+-\d+ changed$/);
+  await expect(page.getByTestId('edit-changed-band')).toBeVisible();
+  const [, first, last] = (await page.getByTestId('edit-changed').textContent())!.match(/frames (\d+)-(\d+)/)!.map(Number);
+  expect(first).toBeLessThanOrEqual(5 * 4 + 4 * 7 - 1);
+  expect(last).toBeGreaterThanOrEqual(first);
+  const digestAfter = await page.getByTestId('generated').getAttribute('data-digest');
+  expect(digestAfter).not.toBe(digestBefore);
+
+  await panel.getByRole('button', { name: 'Undo' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '0');
+  expect(await tokens(page)).toEqual(before);
+  await expect(page.getByTestId('generated')).toHaveAttribute('data-digest', digestBefore!);
+
+  await panel.getByRole('button', { name: 'Redo' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '1');
+  expect(await tokens(page)).toEqual(after);
+  await expect(page.getByTestId('generated')).toHaveAttribute('data-digest', digestAfter!);
+});
