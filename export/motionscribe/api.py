@@ -129,7 +129,6 @@ class Bundle:
             if logits is None:
                 raise ValueError(f"generator {gen['id']} has no length estimator; give seconds or token_count")
             token_count = sampling.auto_length(logits, gen["max_tokens"])
-        check_token_count(token_count, gen["max_tokens"])
         model_fn = step_functions.OrtMaskedModel(self.session(gen["onnx"]), text.token_states, text.mask, guided)
         return sampling.generate_masked(model_fn, n_tokens=token_count, columns=tok["columns"],
                                         codebook_size=tok["codebook_size"], special_tokens=gen["special_tokens"],

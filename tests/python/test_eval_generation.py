@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from motionscribe import batched_sampling, checkpoints, sampling, step_functions
+from motionscribe import batched_sampling, checkpoints, sampling
 from motionscribe.data.captions import article, load_bank
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.store import write_dataset
@@ -340,7 +340,7 @@ def test_results_file_records_rows_breakdown_timing_and_paraphrases(results):
     para = doc["paraphrase"]
     assert para["prompts"] == 72 and len(para["contents"]) == 24 and para["real_test_motions"]["count"] == 8
     assert para["canonical_captions"]["walk"] == "A person walks forward."
-    for row in (real, ar, masked := next(r for r in doc["rows"] if r["key"] == "masked")):
+    for row in (real, ar, next(r for r in doc["rows"] if r["key"] == "masked")):
         assert row["auto_duration"]["motions"] == 8 and 0 <= row["auto_duration"]["under_1s"] <= 1
     assert "auto_duration" not in recon and set(doc["auto_duration"]["shortest_real_seconds"]) == set(CONTENTS)
 

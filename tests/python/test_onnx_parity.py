@@ -81,7 +81,7 @@ def test_ar_step_export_chains_like_the_full_forward(tmp_path):
 
 
 def test_torch_and_ort_step_adapters_agree_through_a_guided_generation_start(tmp_path):
-    from motionscribe import sampling, step_functions
+    from motionscribe import step_functions
     from motionscribe.models.ar.transformer import ARTextKV
 
     torch.manual_seed(1)

@@ -7,28 +7,14 @@ short motions. Each test motion's first caption is generated once, with automati
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from .generators import TokenGenerator
+from .generators import with_duration
 
 SHORT_SECONDS = 1.0
-
-
-@contextmanager
-def auto_duration(generate):
-    """A TokenGenerator switched to automatic duration for the block (other generators take lengths=None)."""
-    if not isinstance(generate, TokenGenerator):
-        yield generate
-        return
-    old, generate.duration = generate.duration, "auto"
-    try:
-        yield generate
-    finally:
-        generate.duration = old
 
 
 def dataset_shortest(data) -> tuple[dict[str, int], float]:
@@ -80,7 +66,7 @@ def duration_summary(frames: Sequence[int], contents: Sequence[str], shortest: d
 def auto_duration_row(generate, captions: Sequence[str], contents: Sequence[str],
                       shortest: dict[str, int], fps: float, seed: int = 11) -> dict:
     """One auto-duration generation per caption, summarised by duration_summary."""
-    with auto_duration(generate):
+    with with_duration(generate, "auto"):
         motions = generate(list(captions), None, np.random.default_rng(seed))
     return {"seed": seed, **duration_summary([len(m) for m in motions], contents, shortest, fps)}
 

@@ -25,14 +25,14 @@ from typing import Callable
 import numpy as np
 import torch
 
-from ..paths import CONFIG_DIR, EXPORT_DIR, REPO_ROOT, RESULTS_DIR
+from ..paths import CONFIG_DIR, REPO_ROOT, RESULTS_DIR
 from ..train.runtime import load_config
 from ..train.textcache import TextCache, cache_dir
 from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
 from .durations import SHORT_SECONDS, auto_duration_row, dataset_shortest, duration_summary
 from .generation_rows import MissingInput, Row, build_row, describe, relative, resolve
-from .generators import TokenGenerator, frames_to_tokens
+from .generators import frames_to_tokens, with_duration
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
 from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
 from .text_features import TextFeatures
@@ -71,25 +71,13 @@ def planned_generations(protocol: ProtocolConfig, test_motions: int, paraphrase:
     return protocol.repeats * per_repeat + int(paraphrase.get("repeats", 3)) * prompts
 
 
-def set_duration(row: Row, duration: str) -> str | None:
-    """Switch a token generator's duration; returns the old one (None for other rows)."""
-    if isinstance(row.generate, TokenGenerator):
-        old, row.generate.duration = row.generate.duration, duration
-        return old
-    return None
-
-
 def paraphrase_row(row: Row, prompts: ParaphraseSet, classifier: ContentClassifier, settings: dict) -> dict:
-    old = set_duration(row, settings.get("duration", "auto"))
     ranks, frames = [], []
-    try:
+    with with_duration(row.generate, settings.get("duration", "auto")) as generate:
         for r in range(settings.get("repeats", 3)):
-            motions = row.generate(prompts.texts, None, np.random.default_rng([settings.get("seed", 1), r]))
+            motions = generate(prompts.texts, None, np.random.default_rng([settings.get("seed", 1), r]))
             frames += [len(m) for m in motions]
             ranks.append(classifier.motions(motions, prompts.labels))
-    finally:
-        if old is not None:
-            row.generate.duration = old
     return {**summarise(ranks, prompts.labels), "mean_frames": float(np.mean(frames))}
 
 

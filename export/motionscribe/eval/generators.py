@@ -3,6 +3,7 @@ tokenizer: `generate(captions, lengths, rng) -> [motion [T, 18, 2]]`."""
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -92,3 +93,17 @@ class TokenGenerator:
             for row, i in enumerate(idx):
                 out[i] = motion[row]
         return out
+
+
+@contextmanager
+def with_duration(generate, duration: str):
+    """A TokenGenerator switched to `duration` ("fixed" | "auto") for the block, then back; any other
+    protocol.Generator (retrieval) is passed through as it is."""
+    if not isinstance(generate, TokenGenerator):
+        yield generate
+        return
+    old, generate.duration = generate.duration, duration
+    try:
+        yield generate
+    finally:
+        generate.duration = old
