@@ -7,10 +7,10 @@ import { describe, expect, it } from 'vitest';
 import { motionFromNested, type Motion } from '../../web/app/motion';
 import { MotionFileError, readMotionFiles } from '../../web/app/motionFile';
 import { JOINT_COUNT, VALUES_PER_FRAME } from '../../web/contracts/skeleton';
-import { comfyUiFile, controlNetFiles, openPoseFiles, type FramedPoints, type NamedFile } from '../../web/export/keypoints';
+import { comfyUiFile, controlNetFiles, openPoseFiles, type NamedFile } from '../../web/export/keypoints';
 import { zipFiles } from '../../web/export/zip';
 import { motionUnitsFromPixels } from '../../web/import/keypoints';
-import { PRESETS, frameMotion } from '../../web/export/framing';
+import { PRESETS, frameMotion, type FramedMotion } from '../../web/export/framing';
 
 const clips = JSON.parse(readFileSync(path.resolve(__dirname, '../../public/data/clips.json'), 'utf8'));
 const clip: Motion = motionFromNested(clips[0].frames, clips[0].fps);
@@ -23,7 +23,7 @@ const asFile = (f: NamedFile) => new File([f.text], f.name, { type: 'application
 const asZip = (files: NamedFile[], name: string) => new File([zipFiles(files) as Uint8Array<ArrayBuffer>], name, { type: 'application/zip' });
 
 /** Largest pixel distance between two framings, and whether they hide the same joints. */
-function compare(a: FramedPoints, b: FramedPoints) {
+function compare(a: FramedMotion, b: FramedMotion) {
   expect(b.frameCount).toBe(a.frameCount);
   expect(Array.from(b.visible)).toEqual(Array.from(a.visible));
   let worst = 0;

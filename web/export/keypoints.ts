@@ -2,15 +2,7 @@
 // --write_json, ControlNet / sd-webui-openpose-editor JSON, and ComfyUI's POSE_KEYPOINT list. All of them take
 // canvas pixels (ComfyUI: pixels / canvas size), COCO-18 order, and `0, 0, 0` for a joint that is not drawn.
 import { JOINT_COUNT } from '../contracts/skeleton';
-
-/** The framed motion these writers read: framing.ts's FramedMotion (same fields). */
-export interface FramedPoints {
-  width: number; height: number; fps: number; frameCount: number;
-  /** [frameCount, 18, 2] canvas pixels, x right, y down. */
-  points: Float32Array;
-  /** [frameCount, 18]: 1 where the joint is present and inside the canvas. */
-  visible: Uint8Array;
-}
+import type { FramedMotion } from './framing';
 
 export interface NamedFile { name: string; text: string }
 
@@ -20,7 +12,7 @@ const px = (v: number) => Math.round(v * 1000) / 1000;
 const unit = (v: number) => Math.round(v * 1e6) / 1e6;
 
 /** Flat [x, y, c] x 18 of frame `t`; `scale` maps pixels to the file's units. */
-function triplets(f: FramedPoints, t: number, round: (v: number) => number, sx = 1, sy = 1): number[] {
+function triplets(f: FramedMotion, t: number, round: (v: number) => number, sx = 1, sy = 1): number[] {
   const out: number[] = [];
   for (let j = 0; j < JOINT_COUNT; j++) {
     if (f.visible[t * JOINT_COUNT + j]) {
@@ -36,7 +28,7 @@ function triplets(f: FramedPoints, t: number, round: (v: number) => number, sx =
 const frameNumber = (t: number) => String(t).padStart(12, '0');
 
 /** OpenPose --write_json: `<name>_<12-digit frame>_keypoints.json`, one person, fields in OpenPose's order. */
-export function openPoseFiles(f: FramedPoints, name: string): NamedFile[] {
+export function openPoseFiles(f: FramedMotion, name: string): NamedFile[] {
   return Array.from({ length: f.frameCount }, (_, t) => ({
     name: `${name}_${frameNumber(t)}_keypoints.json`,
     text: JSON.stringify({
@@ -50,7 +42,7 @@ export function openPoseFiles(f: FramedPoints, name: string): NamedFile[] {
   }));
 }
 
-function poseDict(f: FramedPoints, t: number, normalised: boolean) {
+function poseDict(f: FramedMotion, t: number, normalised: boolean) {
   return {
     pose_keypoints_2d: normalised ? triplets(f, t, unit, 1 / f.width, 1 / f.height) : triplets(f, t, px),
     face_keypoints_2d: null, hand_left_keypoints_2d: null, hand_right_keypoints_2d: null,
@@ -58,7 +50,7 @@ function poseDict(f: FramedPoints, t: number, normalised: boolean) {
 }
 
 /** ControlNet / openpose-editor JSON, one pose per file: `<name>_<12-digit frame>.json`, pixels. */
-export function controlNetFiles(f: FramedPoints, name: string): NamedFile[] {
+export function controlNetFiles(f: FramedMotion, name: string): NamedFile[] {
   return Array.from({ length: f.frameCount }, (_, t) => ({
     name: `${name}_${frameNumber(t)}.json`,
     text: JSON.stringify({ canvas_width: f.width, canvas_height: f.height, people: [poseDict(f, t, false)], animals: [] }),
@@ -66,7 +58,7 @@ export function controlNetFiles(f: FramedPoints, name: string): NamedFile[] {
 }
 
 /** ComfyUI POSE_KEYPOINT as "Save Pose Keypoints" writes it: one list of per-frame dicts, normalised to [0, 1]. */
-export function comfyUiFile(f: FramedPoints, name: string): NamedFile {
+export function comfyUiFile(f: FramedMotion, name: string): NamedFile {
   const frames = Array.from({ length: f.frameCount }, (_, t) => ({
     people: [poseDict(f, t, true)], canvas_height: f.height, canvas_width: f.width,
   }));
