@@ -1,16 +1,18 @@
 import { defineConfig } from '@playwright/test';
 
-const PORT = 4173;
+// E2E_PORT / E2E_OUT_DIR let two Playwright runs share a machine (each builds and serves its own copy).
+const PORT = Number(process.env.E2E_PORT ?? 4173);
 // Side by side with `npm start` (dist/, port 5173): Vite 8 refuses a second preview of the same root, config
 // and mode ("Found another Vite preview process"), and a rebuild of dist/ would swap the files under the
 // running app. So the tests build and serve their own mode, into their own folder.
-const OUT_DIR = 'dist-e2e';
+const OUT_DIR = process.env.E2E_OUT_DIR ?? 'dist-e2e';
 
 export default defineConfig({
   testDir: 'e2e',
   timeout: 120_000,
   expect: { timeout: 60_000 },
   workers: 1,
+  outputDir: process.env.E2E_PORT ? `test-results-${PORT}` : 'test-results',
   reporter: [['list']],
   use: {
     baseURL: `http://127.0.0.1:${PORT}`,
