@@ -1,25 +1,10 @@
 // Span and part editing of a masked generator's motion (issue #17 item 1): the pure parts. A selection
 // (a token-step span and a set of token-map columns) becomes the inpainting mask over [timeSteps x columns],
 // decoded frames before and after an edit give the changed frame range, and an undo/redo stack keeps edits.
+import { columnPartNames } from '../contracts/editing';
 
-/** COCO-18 joints that name a column's body part (the joint2d_c6 groups: right leg, right arm, head, torso, left arm, left leg). */
-const PARTS: { name: string; joints: number[] }[] = [
-  { name: 'right leg', joints: [9, 10] },
-  { name: 'right arm', joints: [2, 3, 4] },
-  { name: 'head', joints: [0, 14, 15, 16, 17] },
-  { name: 'left arm', joints: [5, 6, 7] },
-  { name: 'left leg', joints: [12, 13] },
-  { name: 'torso', joints: [1, 8, 11] },
-];
-
-/** A body-part name for each column, from the tokenizer's joint groups; a group no part matches is "column i". */
-export function partNames(jointGroups: readonly (readonly number[])[] | undefined, columns: number): string[] {
-  return Array.from({ length: columns }, (_, c) => {
-    const group = jointGroups?.[c];
-    const part = group && PARTS.find((p) => group.some((j) => p.joints.includes(j)));
-    return part ? part.name : `column ${c + 1}`;
-  });
-}
+/** A body-part name for each column, from the tokenizer's joint groups (contracts/editing.json body_parts). */
+export const partNames = columnPartNames;
 
 export interface Selection {
   /** First selected token step. */
