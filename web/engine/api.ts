@@ -24,7 +24,42 @@ export interface GenerateRequest extends SamplingSettings {
   seed: number;
   /** Masked generators: regenerate only `editable` positions of `tokens` (flat [N*columns] codes). */
   inpaint?: { tokens: Int32Array; editable: Uint8Array };
+  /** Autoregressive generators: codes written at steps 0..k-1 instead of drawn (continue, regenerate from step k). */
+  prefix?: Int32Array;
 }
+
+/** One segment of a chain: its prompt and duration, and optionally a body-part prompt over some columns. */
+export interface ChainSegment {
+  text: string;
+  seconds: number | 'auto';
+  /** Composition: `parts` (contracts/editing.json body_parts names) regenerated under `text`, the rest kept. */
+  part?: { text: string; parts: string[] };
+}
+
+/** Chained and composed generation (contracts/README.md, "Editing, chaining and composing"): masked generators. */
+export interface ChainRequest extends SamplingSettings {
+  segments: ChainSegment[];
+  generator?: string;
+  seed: number;
+}
+
+/** Where a chain segment landed in the token map and the frames: steps [startStep, endStep), frames likewise. */
+export interface SegmentSpan {
+  text: string;
+  seconds: number | 'auto';
+  startStep: number;
+  endStep: number;
+  startFrame: number;
+  endFrame: number;
+  seed: number;
+  /** Composition: the part prompt, its body parts, the columns they are, and the part's seed. */
+  part?: { text: string; parts: string[]; columns: number[]; seed: number };
+}
+
+/** A seam's in-betweening: steps [startStep, endStep) of every column regenerated, frames likewise. */
+export interface SeamSpan { boundary: number; startStep: number; endStep: number; startFrame: number; endFrame: number; seed: number }
+
+export interface Composition { segments: SegmentSpan[]; seams: SeamSpan[] }
 
 export interface GenerateResult {
   /** [frameCount, 18, 2] in motion units. */
@@ -37,6 +72,8 @@ export interface GenerateResult {
   generator: string;
   seed: number;
   timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
+  /** Chained or composed results: the segments, their part columns and the seams. */
+  composition?: Composition;
 }
 
 export interface ReconstructRequest {

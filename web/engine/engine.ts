@@ -2,9 +2,11 @@
 import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
 import {
-  GenerateRequestError, type GenerateProgress, type GenerateRequest, type GenerateResult, type LoadProgress,
-  type ReconstructRequest, type ReconstructResult,
+  GenerateRequestError, TextInputError, type ChainRequest, type GenerateProgress, type GenerateRequest, type GenerateResult,
+  type LoadProgress, type ReconstructRequest, type ReconstructResult,
 } from './api';
+import { CHAIN, columnPartNames } from '../contracts/editing';
+import { chainCalls, generateChain, type PlannedSegment } from './compose';
 import { tokenCountForSeconds, tokenTiming } from './duration';
 import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
@@ -143,6 +145,116 @@ export class Engine {
     };
   }
 
+  /** Prefix codes as the sampler takes them, or a GenerateRequestError naming the limit they break. */
+  private checkPrefix(prefix: Int32Array, length: number | null, spec: GeneratorSpec, codebookSize: number): number[] {
+    const k = prefix.length;
+    if (k < 1) throw new GenerateRequestError('A prefix needs at least one code');
+    if (k >= spec.max_tokens) {
+      throw new GenerateRequestError(`A prefix of ${k} codes is too long: this generator writes at most ${spec.max_tokens} tokens, so keep at most ${spec.max_tokens - 1}`);
+    }
+    if (length !== null && length <= k) {
+      throw new GenerateRequestError(`The motion must be longer than its prefix: ${length} tokens asked for, ${k} kept`);
+    }
+    const bad = prefix.findIndex((c) => !(c >= 0 && c < codebookSize));
+    if (bad >= 0) throw new GenerateRequestError(`Prefix code ${bad} is ${prefix[bad]}, outside the codebook 0..${codebookSize - 1}`);
+    return Array.from(prefix);
+  }
+
+  /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams. */
+  async chain(req: ChainRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
+    const start = now();
+    const spec = this.generatorSpec(req.generator);
+    if (spec.kind !== 'masked') {
+      throw new GenerateRequestError(`Chaining and composing need a masked generator; "${spec.id}" is autoregressive`);
+    }
+    if (!Number.isInteger(req.seed)) throw new GenerateRequestError(`Seed must be a whole number, got ${req.seed}`);
+    const n = req.segments.length;
+    if (n < 1) throw new GenerateRequestError('A chain needs at least one segment');
+    if (n > CHAIN.max_segments) throw new GenerateRequestError(`A chain has at most ${CHAIN.max_segments} segments; this one has ${n}`);
+    const opts = checkSampling(resolveSampling(spec.defaults, req));
+    const timing = tokenTiming(this.manifest, spec);
+    const tokenizerSpec = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!;
+    const C = tokenizerSpec.columns;
+    const names = columnPartNames(tokenizerSpec.joint_groups, C);
+    const label = (i: number) => (n > 1 ? `Segment ${i + 1}: ` : '');
+    const tokenize = (text: string, i: number, what: string) => {
+      try {
+        return this.text.tokenize(text);
+      } catch (err) {
+        if (err instanceof TextInputError) throw new TextInputError(`${label(i)}${what}${err.message}`);
+        throw err;
+      }
+    };
+    // Every segment is checked before any model runs, so a bad one costs nothing.
+    const checked = req.segments.map((segment, i) => {
+      const base = tokenize(segment.text, i, '');
+      const length = segment.seconds === 'auto' ? null : tokenCountForSeconds(segment.seconds, timing);
+      if (length === null && !spec.length_estimator) {
+        throw new GenerateRequestError(`${label(i)}generator "${spec.id}" has no length estimator; give the segment a duration in seconds`);
+      }
+      let part: { tokens: ReturnType<typeof tokenize>; columns: number[] } | undefined;
+      if (segment.part) {
+        if (segment.part.parts.length === 0) throw new GenerateRequestError(`${label(i)}the part prompt names no body part`);
+        const columns = segment.part.parts.map((name) => {
+          const c = names.indexOf(name);
+          if (c < 0) throw new GenerateRequestError(`${label(i)}this generator's columns are ${names.join(', ')}; it has no "${name}"`);
+          return c;
+        });
+        part = { tokens: tokenize(segment.part.text, i, 'part prompt: '), columns: [...new Set(columns)].sort((a, b) => a - b) };
+      }
+      return { base, length, part };
+    });
+    const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
+    if (generator.kind !== 'masked') throw new GenerateRequestError(`Generator "${spec.id}" is not masked`);
+
+    onProgress({ stage: 'text', done: 0, total: n });
+    const planned: PlannedSegment[] = [];
+    for (const [i, c] of checked.entries()) {
+      const base = await this.text.encodeTokens(c.base);
+      const length = c.length ?? await generator.estimateLength(base);
+      const part = c.part && { text: await this.text.encodeTokens(c.part.tokens), columns: c.part.columns };
+      planned.push({ base, length, part });
+      onProgress({ stage: 'text', done: i + 1, total: n });
+    }
+    const textDone = now();
+
+    const total = chainCalls(planned, opts.steps);
+    let calls = 0;
+    const sampler = {
+      generate: (...args: Parameters<typeof generator.generate>) => generator.generate(args[0], args[1], args[2], args[3], {
+        onProgress: () => onProgress({ stage: 'generate', done: ++calls, total }),
+      }),
+    };
+    const chain = await generateChain(planned, C, req.seed, opts, sampler);
+    const generated = now();
+
+    onProgress({ stage: 'decode', done: 0, total: 1 });
+    const frames = await tokenizer.decode(chain.tokens);
+    const end = now();
+    onProgress({ stage: 'decode', done: 1, total: 1 });
+    const ds = tokenizerSpec.downsample;
+    let at = 0;
+    const segments = planned.map((p, i) => {
+      const segment = req.segments[i];
+      const span = {
+        text: segment.text, seconds: segment.seconds, startStep: at, endStep: at + p.length,
+        startFrame: at * ds, endFrame: (at + p.length) * ds, seed: chain.seeds.base[i],
+        ...(segment.part && p.part && { part: { ...segment.part, columns: [...p.part.columns], seed: chain.seeds.part[i] } }),
+      };
+      at += p.length;
+      return span;
+    });
+    const seams = chain.seams.map((w, j) => ({
+      boundary: w.boundary, startStep: w.startStep, endStep: w.endStep, startFrame: w.startStep * ds, endFrame: w.endStep * ds,
+      seed: chain.seeds.seams[j],
+    }));
+    return {
+      frames, frameCount: frames.length / VALUES_PER_FRAME, fps: this.manifest.motion.fps, tokens: chain.tokens, columns: C,
+      generator: spec.id, seed: req.seed, composition: { segments, seams },
+      timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
+    };
+  }
+
   async generate(req: GenerateRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
     const start = now();
     const spec = this.generatorSpec(req.generator);
@@ -167,9 +279,11 @@ export class Engine {
     if (generator.kind === 'autoregressive') {
       if (req.inpaint) throw new GenerateRequestError('Inpainting needs a masked generator');
       const length = tokenCount ?? (req.seconds === 'auto' ? null : tokenCountForSeconds(req.seconds, timing));
+      const prefix = req.prefix ? this.checkPrefix(req.prefix, length, spec, generator.tokenizer.codebook_size) : [];
       const minTokens = length === null ? await generator.minAutoTokens(text, opts.minLengthQuantile) : 1;
-      codes = await generator.generate(text, length, opts, rng, trace, minTokens);
+      codes = await generator.generate(text, length, opts, rng, trace, minTokens, prefix);
     } else {
+      if (req.prefix) throw new GenerateRequestError('Prefix continuation needs an autoregressive generator; a masked one continues by inpainting');
       const C = generator.tokenizer.columns;
       let length: number;
       if (req.inpaint) length = req.inpaint.tokens.length / C;

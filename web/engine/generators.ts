@@ -106,15 +106,18 @@ export class AutoregressiveGenerator {
     };
   }
 
-  /** Codes for a fixed `length` of tokens, or until `end` (banned before `minTokens` codes) when length is null. */
+  /**
+   * Codes for a fixed `length` of tokens, or until `end` (banned before `minTokens` codes) when length is null;
+   * the first codes are `prefix`, written rather than drawn.
+   */
   async generate(text: TextCondition, length: number | null, opts: SamplingOptions, rng: Rng, trace: StepTrace = {},
-    minTokens = 1): Promise<Int32Array> {
+    minTokens = 1, prefix: readonly number[] = []): Promise<Int32Array> {
     const guided = opts.guidance !== 1;
     const step = await this.stepper(text, guided);
     const special = this.spec.special_tokens;
     const total = length ?? this.spec.max_tokens;
     const codes = await sampleAutoregressive(
-      { end: special.end, begin: special.begin, pad: special.pad, maxTokens: this.spec.max_tokens, fixedLength: length, minTokens },
+      { end: special.end, begin: special.begin, pad: special.pad, maxTokens: this.spec.max_tokens, fixedLength: length, minTokens, prefix },
       opts,
       rng,
       async (token, s) => {

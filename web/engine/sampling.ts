@@ -128,9 +128,11 @@ export interface AutoregressiveSpec {
   fixedLength: number | null;
   /** Auto duration: `end` is banned before this many codes (at least 1; minAutoTokens). */
   minTokens?: number;
+  /** Codes written at steps 0..k-1 instead of drawn (no PRNG draw); drawing starts at step k. */
+  prefix?: readonly number[];
 }
 
-/** Feeds `begin`, then each drawn code; `step(token, s)` runs the model at step s and returns V logits. */
+/** Feeds `begin`, then each written or drawn code; `step(token, s)` runs the model at step s and returns V logits. */
 export async function sampleAutoregressive(
   spec: AutoregressiveSpec,
   opts: SamplingOptions,
@@ -139,11 +141,18 @@ export async function sampleAutoregressive(
 ): Promise<number[]> {
   const limit = spec.fixedLength ?? spec.maxTokens;
   if (limit < 1 || limit > spec.maxTokens) throw new Error(`Token count ${limit} is outside 1..${spec.maxTokens}`);
-  const floor = spec.fixedLength ?? Math.max(1, Math.min(spec.minTokens ?? 1, spec.maxTokens));
+  const prefix = spec.prefix ?? [];
+  if (prefix.length >= limit) throw new Error(`A prefix of ${prefix.length} codes leaves nothing to generate within ${limit} tokens`);
+  const floor = spec.fixedLength ?? Math.max(1, Math.min(spec.minTokens ?? 1, spec.maxTokens), prefix.length + 1);
   const codes: number[] = [];
   let token = spec.begin;
   for (let s = 0; codes.length < limit; s++) {
     const { cond, uncond } = await step(token, s);
+    if (s < prefix.length) {
+      codes.push(prefix[s]);
+      token = prefix[s];
+      continue;
+    }
     const banned = [spec.begin, spec.pad];
     if (s < floor) banned.push(spec.end);
     const id = draw(cond, uncond, opts, rng, banned);

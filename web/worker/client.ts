@@ -1,7 +1,7 @@
 // The app's handle on engine.worker.ts: one promise per request, progress through a callback.
 import type { Manifest } from '../contracts/manifest';
 import type {
-  GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
 } from '../engine/api';
 import type { WorkerError, WorkerRequest, WorkerResponse } from './protocol';
 
@@ -58,6 +58,13 @@ export class EngineClient {
 
   async generate(request: GenerateRequest, onProgress?: (p: GenerateProgress) => void): Promise<GenerateResult> {
     const msg = await this.send({ type: 'generate', id: this.nextId++, request }, onProgress as Pending['onProgress']);
+    if (msg.type !== 'generated') throw new Error(`Unexpected reply ${msg.type}`);
+    return msg.result;
+  }
+
+  /** Chained and composed generation (masked generators); the result carries its composition. */
+  async chain(request: ChainRequest, onProgress?: (p: GenerateProgress) => void): Promise<GenerateResult> {
+    const msg = await this.send({ type: 'chain', id: this.nextId++, request }, onProgress as Pending['onProgress']);
     if (msg.type !== 'generated') throw new Error(`Unexpected reply ${msg.type}`);
     return msg.result;
   }

@@ -45,7 +45,7 @@ async function handle(msg: WorkerRequest): Promise<void> {
     post({ type: 'reconstructed', id: msg.id, result }, [...buffers]);
     return;
   }
-  const result = await engine.generate(msg.request, progress);
+  const result = msg.type === 'chain' ? await engine.chain(msg.request, progress) : await engine.generate(msg.request, progress);
   post({ type: 'generated', id: msg.id, result }, [result.frames.buffer as ArrayBuffer, result.tokens.buffer as ArrayBuffer]);
 }
 

@@ -2,12 +2,14 @@
 // any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed` or `error`.
 import type { Manifest } from '../contracts/manifest';
 import type {
-  GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
 } from '../engine/api';
 
 export type WorkerRequest =
   | { type: 'load'; id: number; manifestUrl: string; threads?: number }
   | { type: 'generate'; id: number; request: GenerateRequest }
+  /** Answered with `generated`, its result carrying the composition. */
+  | { type: 'chain'; id: number; request: ChainRequest }
   | { type: 'reconstruct'; id: number; request: ReconstructRequest };
 
 /** What went wrong, so the UI can word it: a bad bundle, a missing file, the user's text, their settings, or the runtime. */

@@ -1,0 +1,107 @@
+// Chained and composed generation with the masked generator (contracts/README.md, "Editing, chaining and
+// composing"): each segment from its base prompt, its part columns inpainted under its part prompt, the
+// segments' maps joined along time and every seam in-betweened unconditionally. Only the sampler of
+// sampling.ts draws, each call from its own seeded PRNG, so a seed gives export/motionscribe/editing.py's tokens.
+import { CHAIN } from '../contracts/editing';
+import type { MaskedRequest } from './generators';
+import { mulberry32, type SamplingOptions } from './sampling';
+import type { TextCondition } from './text';
+
+const seedPlus = (seed: number, offset: number) => Number(BigInt.asUintN(32, BigInt(seed) + BigInt(offset)));
+
+/** Segment i's base seed s+2i and part seed s+2i+1, seam j's s+2n+j (mod 2^32). */
+export function chainSeeds(seed: number, segments: number): { base: number[]; part: number[]; seams: number[] } {
+  const each = Array.from({ length: segments }, (_, i) => i);
+  return {
+    base: each.map((i) => seedPlus(seed, 2 * i)),
+    part: each.map((i) => seedPlus(seed, 2 * i + 1)),
+    seams: each.slice(0, -1).map((j) => seedPlus(seed, 2 * segments + j)),
+  };
+}
+
+/** A seam's inpainting: steps [startStep, endStep) of every column editable, inside the window [windowStart, windowEnd). */
+export interface SeamWindow { boundary: number; startStep: number; endStep: number; windowStart: number; windowEnd: number }
+
+/** The seam windows between consecutive segments of `lengths` tokens each. */
+export function seamWindows(lengths: readonly number[], seamTokens = CHAIN.seam_tokens, contextTokens = CHAIN.context_tokens): SeamWindow[] {
+  const total = lengths.reduce((a, b) => a + b, 0);
+  const out: SeamWindow[] = [];
+  let boundary = 0;
+  for (let j = 0; j + 1 < lengths.length; j++) {
+    boundary += lengths[j];
+    const left = Math.min(seamTokens, Math.floor(lengths[j] / 2));
+    const right = Math.min(seamTokens, Math.floor(lengths[j + 1] / 2));
+    out.push({
+      boundary, startStep: boundary - left, endStep: boundary + right,
+      windowStart: Math.max(0, boundary - left - contextTokens), windowEnd: Math.min(total, boundary + right + contextTokens),
+    });
+  }
+  return out;
+}
+
+/** Flat [timeSteps * columns]: 1 on every step of `selected` columns. */
+export function columnMask(timeSteps: number, columns: number, selected: readonly number[]): Uint8Array {
+  const mask = new Uint8Array(timeSteps * columns);
+  for (let t = 0; t < timeSteps; t++) for (const c of selected) mask[t * columns + c] = 1;
+  return mask;
+}
+
+/** The uncond row alone: the same text states with an all-zero mask (only the null slot is attended). */
+export function unconditional(text: TextCondition): TextCondition {
+  return { ...text, mask: text.mask.map(() => 0) };
+}
+
+export interface PlannedSegment {
+  base: TextCondition;
+  /** Token count for the base prompt (auto duration already resolved). */
+  length: number;
+  part?: { text: TextCondition; columns: readonly number[] };
+}
+
+/** The masked generator as the chain uses it (MaskedGenerator.generate). */
+export interface MaskedSampler {
+  generate(text: TextCondition, request: MaskedRequest, opts: SamplingOptions, rng: ReturnType<typeof mulberry32>): Promise<Int32Array>;
+}
+
+export interface ChainTokens {
+  /** Flat [sum of lengths, columns] codes: may exceed the generator's max_tokens (decode it whole). */
+  tokens: Int32Array;
+  seeds: ReturnType<typeof chainSeeds>;
+  seams: SeamWindow[];
+}
+
+/** Model calls a chain makes (for progress): steps per segment, per part and per seam. */
+export function chainCalls(segments: readonly PlannedSegment[], steps: number): number {
+  const parts = segments.filter((s) => s.part).length;
+  return steps * (segments.length + parts + Math.max(0, segments.length - 1));
+}
+
+export async function generateChain(segments: readonly PlannedSegment[], columns: number, seed: number,
+  opts: SamplingOptions & { steps: number }, sampler: MaskedSampler): Promise<ChainTokens> {
+  const seeds = chainSeeds(seed, segments.length);
+  const maps: Int32Array[] = [];
+  for (const [i, segment] of segments.entries()) {
+    let map = await sampler.generate(segment.base, { length: segment.length, steps: opts.steps }, opts, mulberry32(seeds.base[i]));
+    if (segment.part) {
+      map = await sampler.generate(segment.part.text, {
+        length: segment.length, steps: opts.steps, kept: map, editable: columnMask(segment.length, columns, segment.part.columns),
+      }, opts, mulberry32(seeds.part[i]));
+    }
+    maps.push(map);
+  }
+  const tokens = new Int32Array(maps.reduce((n, m) => n + m.length, 0));
+  maps.reduce((at, m) => (tokens.set(m, at), at + m.length), 0);
+
+  const seams = seamWindows(segments.map((s) => s.length));
+  const seamOpts = { ...opts, guidance: 1 };
+  for (const [j, w] of seams.entries()) {
+    const length = w.windowEnd - w.windowStart;
+    const editable = new Uint8Array(length * columns);
+    editable.fill(1, (w.startStep - w.windowStart) * columns, (w.endStep - w.windowStart) * columns);
+    const window = await sampler.generate(unconditional(segments[j + 1].base), {
+      length, steps: opts.steps, kept: tokens.slice(w.windowStart * columns, w.windowEnd * columns), editable,
+    }, seamOpts, mulberry32(seeds.seams[j]));
+    tokens.set(window, w.windowStart * columns);
+  }
+  return { tokens, seeds, seams };
+}
