@@ -1,5 +1,5 @@
 // A reusable motion player: skeleton canvas (or ControlNet pose map) plus playback controls.
-import { useState } from 'react';
+import { useState, type KeyboardEvent } from 'react';
 import { PlaybackControls } from './PlaybackControls';
 import { PoseMapCanvas } from './PoseMapCanvas';
 import { SkeletonCanvas } from './SkeletonCanvas';
@@ -26,8 +26,14 @@ export function Player({ motion, title, caption, size = 400, autoPlay = true, te
   const [trail, setTrail] = useState(false);
   const [labels, setLabels] = useState(false);
   const skeleton = view === 'skeleton' || !motion;
+  const togglePlaying = (e: KeyboardEvent<HTMLElement>) => {
+    if (!isPlayPauseKey(e) || frameCount < 1) return;
+    e.preventDefault(); // Space would also scroll the page
+    playback.setPlaying(!playback.playing);
+  };
   return (
-    <figure className="player" data-testid={testId}>
+    <figure className="player" data-testid={testId} tabIndex={0} aria-label={`${title} player (Space plays or pauses)`}
+      onKeyDown={togglePlaying}>
       <figcaption>
         <strong>{title}</strong>
         {caption && <span className="muted"> · {caption}</span>}
@@ -49,4 +55,12 @@ export function Player({ motion, title, caption, size = 400, autoPlay = true, te
       </div>
     </figure>
   );
+}
+
+/** Space on the player itself, its canvas or its frame slider; buttons, selects and text fields keep their own Space. */
+function isPlayPauseKey(e: KeyboardEvent<HTMLElement>): boolean {
+  if (e.key !== ' ' || e.altKey || e.ctrlKey || e.metaKey) return false;
+  const target = e.target as HTMLElement;
+  if (target === e.currentTarget || target.tagName === 'CANVAS') return true;
+  return target instanceof HTMLInputElement && target.type === 'range';
 }

@@ -1,5 +1,5 @@
 // The prompt, generator, duration, seed and sampling settings, and the Generate button.
-import type { FormEvent } from 'react';
+import { useId, type FormEvent } from 'react';
 import type { GeneratorSpec } from '../contracts/manifest';
 import { randomSeed, samplingFields, supportsAuto, type FormValues } from './settings';
 
@@ -29,6 +29,7 @@ function NumberField({ label, value, onChange, min, max, step, disabled }: {
 
 export function PromptForm({ values, onChange, generators, maxSeconds, canGenerate, unavailable, busy, onGenerate }: PromptFormProps) {
   const spec = generators.find((g) => g.id === values.generator);
+  const seedId = useId();
   const set = <K extends keyof FormValues>(key: K, value: FormValues[K]) => onChange({ ...values, [key]: value });
   const submit = (e: FormEvent) => {
     e.preventDefault();
@@ -70,21 +71,25 @@ export function PromptForm({ values, onChange, generators, maxSeconds, canGenera
             <input type="radio" name="duration" checked={auto} disabled={!spec || !supportsAuto(spec)}
               onChange={() => set('duration', 'auto')} /> auto
           </label>
+          {/* The radio's own label, apart from the seconds field: wrapped together, the radio was named by the field's value. */}
           <label>
-            <input type="radio" name="duration" checked={!auto} onChange={() => set('duration', 'seconds')} />
+            <input type="radio" name="duration" checked={!auto} onChange={() => set('duration', 'seconds')} /> fixed
+          </label>
+          <label>
             <input type="number" aria-label="Seconds" value={Number.isFinite(values.seconds) ? values.seconds : ''} min={0.2}
               max={maxSeconds} step={0.2} disabled={auto}
               onChange={(e) => set('seconds', e.target.valueAsNumber)} /> s
           </label>
         </fieldset>
-        <label className="field seed">
-          <span>Seed</span>
+        {/* The button sits outside the label, so it does not become part of the seed field's name. */}
+        <div className="field seed">
+          <label htmlFor={seedId}>Seed</label>
           <span className="inline">
-            <input type="number" value={Number.isFinite(values.seed) ? values.seed : ''} step={1}
+            <input id={seedId} type="number" value={Number.isFinite(values.seed) ? values.seed : ''} step={1}
               onChange={(e) => set('seed', e.target.valueAsNumber)} />
-            <button type="button" title="Random seed" onClick={() => set('seed', randomSeed())}>🎲</button>
+            <button type="button" className="small" onClick={() => set('seed', randomSeed())}>Random seed</button>
           </span>
-        </label>
+        </div>
       </div>
       <details className="advanced">
         <summary>Sampling</summary>
@@ -98,7 +103,8 @@ export function PromptForm({ values, onChange, generators, maxSeconds, canGenera
         </div>
       </details>
       <div className="row">
-        <button type="submit" className="primary" disabled={!canGenerate || busy}>{busy ? 'Generating…' : 'Generate'}</button>
+        {/* Busy is aria-disabled, not disabled: a disabled button drops keyboard focus to the page top. */}
+        <button type="submit" className="primary" disabled={!canGenerate} aria-disabled={busy}>{busy ? 'Generating…' : 'Generate'}</button>
         {unavailable && <p className="unavailable" role="note" data-testid="no-generator">{unavailable}</p>}
       </div>
     </form>
