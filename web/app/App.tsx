@@ -19,7 +19,7 @@ import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
 import { ReconstructPanel } from './ReconstructPanel';
-import { samplingFields, toRequest, type FormValues } from './settings';
+import { isReload, readDraft, sameForm, samplingFields, saveDraft, toRequest, type FormValues } from './settings';
 import { StatusLine, type Status } from './StatusLine';
 import { useEngine } from './useEngine';
 
@@ -60,6 +60,7 @@ export function App() {
   const [clips, setClips] = useState<Clip[]>([]);
   const [clipId, setClipId] = useState('');
   const [shared] = useState(() => parseShareUrl(window.location.search));
+  const [draft] = useState(() => (isReload() ? readDraft() : null));
   const [autoRun, setAutoRun] = useState(false);
   const [history, setHistory] = useState<HistoryEntry[]>([]);
   // The export panel's framing, kept here because keypoint files (no frame rate of their own) open at its rate.
@@ -76,6 +77,13 @@ export function App() {
         const gen = bundle.manifest.generators.find((g) => g.id === wanted) ?? first;
         const problems = [...shared.problems];
         if (wanted && gen.id !== wanted) problems.push(`This bundle has no generator "${wanted}"; using ${gen.title}`);
+        // A reload keeps the form as it was (a generation it cut short included), unless that is the link's own form.
+        const linked = { ...INITIAL, ...samplingFields(gen.defaults), ...shared.values, generator: gen.id };
+        if (draft && bundle.manifest.generators.some((g) => g.id === draft.generator) && !sameForm(draft, linked)) {
+          setValues((v) => (v.generator ? v : draft));
+          setStatus({ kind: 'idle', message: 'Ready. The prompt and settings you had before the reload are back; press Generate.' });
+          return;
+        }
         setValues((v) => (v.generator ? v : { ...v, ...samplingFields(gen.defaults), ...shared.values, generator: gen.id }));
         if (problems.length) {
           setStatus({ kind: 'error', message: `This link cannot be reproduced as it is: ${problems.join('. ')}. Check the settings and press Generate.` });
@@ -88,7 +96,9 @@ export function App() {
         setStatus({ kind: 'idle', message: 'Ready. This bundle has tokenizers only: reconstruct a motion below.' });
       }
     }
-  }, [bundle, shared]);
+  }, [bundle, shared, draft]);
+
+  useEffect(() => saveDraft(values), [values]);
 
   useEffect(() => {
     loadClips().then(setClips, () => setClips([]));

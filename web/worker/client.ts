@@ -12,31 +12,97 @@ export class EngineError extends Error {
   }
 }
 
+/** The worker stopped (an uncaught error, a message it could not read, or no reply in time) and was restarted. */
+export class EngineCrashError extends EngineError {
+  constructor(reason: string, reloading: boolean) {
+    super({
+      kind: 'runtime',
+      message: `the engine stopped (${reason}) and was restarted${reloading ? ', reloading the model bundle' : ''}; try again`,
+    });
+    this.name = 'EngineCrashError';
+  }
+}
+
+/** No WebAssembly here (an old browser, or one with it switched off): the models cannot run at all. */
+export const NO_WASM_MESSAGE = 'This browser has no WebAssembly (it may be switched off by a security setting), and '
+  + 'MotionScribe\'s models run on WebAssembly: use a current Chrome, Edge, Firefox or Safari with WebAssembly enabled';
+
 type Pending = {
   resolve: (value: WorkerResponse) => void;
   reject: (err: Error) => void;
   onProgress?: (p: LoadProgress | GenerateProgress) => void;
+  /** Restarted on every message for this request; unset for loads (their files may take long). */
+  watchdog?: ReturnType<typeof setTimeout>;
 };
 
+export interface EngineClientOptions {
+  createWorker?: () => Worker;
+  /** A generate or reconstruct request with no message (progress or reply) for this long counts as a crash. */
+  stallMs?: number;
+}
+
+const newEngineWorker = () => new Worker(new URL('./engine.worker.ts', import.meta.url), { type: 'module', name: 'motionscribe-engine' });
+/** Generation reports progress every step (at most every 50 ms); a minute of silence is a hung worker. */
+const DEFAULT_STALL_MS = 60_000;
+
 export class EngineClient {
-  private readonly worker: Worker;
+  private worker: Worker;
   private readonly pending = new Map<number, Pending>();
   private nextId = 1;
+  private readonly createWorker: () => Worker;
+  private readonly stallMs: number;
+  /** The last load that succeeded: replayed into a restarted worker, so the next request finds its bundle. */
+  private loaded: { manifestUrl: string; threads?: number } | null = null;
+  private reloadId: number | null = null;
 
-  constructor() {
-    this.worker = new Worker(new URL('./engine.worker.ts', import.meta.url), { type: 'module', name: 'motionscribe-engine' });
-    this.worker.onmessage = (event: MessageEvent<WorkerResponse>) => this.receive(event.data);
-    this.worker.onerror = (event) => {
-      const error = new EngineError({ kind: 'runtime', message: `The engine worker failed: ${event.message || 'unknown error'}` });
-      for (const p of this.pending.values()) p.reject(error);
-      this.pending.clear();
-    };
+  constructor(options: EngineClientOptions = {}) {
+    this.createWorker = options.createWorker ?? newEngineWorker;
+    this.stallMs = options.stallMs ?? DEFAULT_STALL_MS;
+    this.worker = this.startWorker();
+  }
+
+  private startWorker(): Worker {
+    const worker = this.createWorker();
+    worker.onmessage = (event: MessageEvent<WorkerResponse>) => this.receive(event.data);
+    worker.onerror = (event) => this.crashed(event.message || 'an uncaught error in the engine worker');
+    worker.onmessageerror = () => this.crashed('a message from the engine worker could not be read');
+    return worker;
+  }
+
+  /** Rejects everything in flight, replaces the worker and replays the bundle load into the new one. */
+  private crashed(reason: string): void {
+    // A crash while replaying the load would loop: then the bundle is not reloaded again.
+    const replay = this.reloadId === null || !this.pending.has(this.reloadId) ? this.loaded : null;
+    if (!replay) this.loaded = null;
+    const error = new EngineCrashError(reason, replay !== null);
+    for (const p of this.pending.values()) {
+      clearTimeout(p.watchdog);
+      p.reject(error);
+    }
+    this.pending.clear();
+    this.worker.terminate();
+    this.worker = this.startWorker();
+    this.reloadId = null;
+    if (replay) {
+      const id = this.nextId++;
+      this.reloadId = id;
+      // Requests sent meanwhile queue behind this load in the worker; a failed reload shows on the next request.
+      this.send({ type: 'load', id, ...replay }).catch(() => {});
+    }
+  }
+
+  private arm(p: Pending): void {
+    clearTimeout(p.watchdog);
+    p.watchdog = setTimeout(() => this.crashed(`no reply for ${Math.round(this.stallMs / 1000)} s`), this.stallMs);
   }
 
   private receive(msg: WorkerResponse): void {
+    // Any message shows the worker alive; requests queued behind a slow one (a replayed load) must not time out.
+    for (const armed of this.pending.values()) if (armed.watchdog !== undefined) this.arm(armed);
     const p = this.pending.get(msg.id);
     if (!p) return;
     if (msg.type === 'progress') return p.onProgress?.(msg.progress);
+    clearTimeout(p.watchdog);
     this.pending.delete(msg.id);
     if (msg.type === 'error') p.reject(new EngineError(msg.error));
     else p.resolve(msg);
@@ -44,15 +110,19 @@ export class EngineClient {
 
   private send(request: WorkerRequest, onProgress?: Pending['onProgress']): Promise<WorkerResponse> {
     return new Promise((resolve, reject) => {
-      this.pending.set(request.id, { resolve, reject, onProgress });
+      const p: Pending = { resolve, reject, onProgress };
+      this.pending.set(request.id, p);
+      if (request.type !== 'load') this.arm(p);
       this.worker.postMessage(request);
     });
   }
 
   /** `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default. */
   async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number): Promise<{ manifest: Manifest; threads: number }> {
+    if (typeof WebAssembly !== 'object') throw new EngineError({ kind: 'runtime', message: NO_WASM_MESSAGE });
     const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads }, onProgress as Pending['onProgress']);
     if (msg.type !== 'loaded') throw new Error(`Unexpected reply ${msg.type}`);
+    this.loaded = { manifestUrl, threads };
     return { manifest: msg.manifest, threads: msg.threads };
   }
 
@@ -76,6 +146,7 @@ export class EngineClient {
   }
 
   terminate(): void {
+    for (const p of this.pending.values()) clearTimeout(p.watchdog);
     this.worker.terminate();
   }
 }
