@@ -29,6 +29,7 @@ describe('split details', () => {
   });
   it('leading and trailing filler words go repeatedly, case-insensitively', () => {
     expect(chainSplit('First and walk and and, then Lastly bow')).toEqual(['walk', 'bow']);
+    expect(chainSplit('walk and . then bow')).toEqual(['walk', 'bow']);
   });
   it('parts come out in body_parts order whatever order the text names them', () => {
     expect(partsNamed('raise the left arm and the right hand and nod the head')).toEqual(['right arm', 'head', 'left arm']);

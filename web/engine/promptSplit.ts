@@ -37,14 +37,17 @@ function firstMatch(keys: readonly string[], at: number, phrases: readonly (read
   return phrases.find((p) => matchesAt(keys, at, p));
 }
 
+/** Drops leading and trailing filler words and trailing punctuation, repeatedly ("walk and ." is "walk"). */
 function cleanSegment(segment: string[]): string {
-  let start = 0;
-  let end = segment.length;
-  while (start < end && LEADING.has(wordKey(segment[start]))) start++;
-  while (end > start && TRAILING.has(wordKey(segment[end - 1]))) end--;
-  const kept = segment.slice(start, end);
+  const kept = [...segment];
+  for (;;) {
+    if (kept.length && LEADING.has(wordKey(kept[0]))) kept.shift();
+    else if (kept.length && stripEndPunctuation(kept[kept.length - 1]) === '') kept.pop();
+    else if (kept.length && TRAILING.has(wordKey(kept[kept.length - 1]))) kept.pop();
+    else break;
+  }
   if (kept.length > 0) kept[kept.length - 1] = stripEndPunctuation(kept[kept.length - 1]);
-  return kept.join(' ').trim();
+  return kept.join(' ');
 }
 
 /** A prompt's chain segments (at least one when the text has a word; none for blank text). */
