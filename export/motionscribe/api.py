@@ -12,12 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from . import sampling, step_functions
-from .requests import RequestError, check_prompt, check_prompt_tokens, check_sampling, check_seconds, check_seed, \
-    check_token_count
+from .requests import RequestError, check_prefix, check_prompt, check_prompt_tokens, check_sampling, check_seconds, \
+    check_seed, check_token_count
 from .manifest import validate_bundle
 from .onnx_export import session
 from .sampling import SamplerSettings
@@ -112,17 +113,22 @@ class Bundle:
         return sampling.min_auto_tokens(self.length_logits(gen, text), settings.min_length_quantile, gen["max_tokens"])
 
     def tokens(self, gen: dict, text: Text, settings: SamplerSettings, seed: int, token_count: int | None,
-               kept: np.ndarray | None = None, editable: np.ndarray | None = None) -> np.ndarray:
-        """The contract sampler's codes [N, columns]; token_count None is auto duration."""
+               kept: np.ndarray | None = None, editable: np.ndarray | None = None,
+               prefix: Sequence[int] = ()) -> np.ndarray:
+        """The contract sampler's codes [N, columns]; token_count None is auto duration. `prefix` (autoregressive
+        only) keeps those first codes and writes the rest."""
         tok = self.tokenizer(gen["tokenizer"])
         guided = settings.guidance_scale != 1
+        if len(prefix) and gen["kind"] != "autoregressive":
+            raise RequestError(f"A prefix needs an autoregressive generator; {gen['id']} is {gen['kind']} "
+                               f"(regenerate a span by inpainting instead)")
         if gen["kind"] == "autoregressive":
             floor = 1 if token_count is not None else self.min_auto_tokens(gen, text, settings)
             step_fn = step_functions.OrtAutoregressiveStep(self.session(gen["onnx"]), self.session(gen["text_onnx"]),
                                                            text.token_states, text.mask, gen["cache"], guided)
             codes = sampling.generate_autoregressive(step_fn, special_tokens=gen["special_tokens"],
                                                      max_tokens=gen["max_tokens"], seed=seed, settings=settings,
-                                                     n_tokens=token_count, min_tokens=floor)
+                                                     n_tokens=token_count, min_tokens=floor, prefix=prefix)
             return np.asarray(codes, np.int64).reshape(-1, 1)
         if token_count is None:
             logits = self.length_logits(gen, text)
@@ -141,8 +147,45 @@ class Bundle:
         (motion,) = self.session(tok["decoder"]).run(None, {"tokens": np.asarray(batch, np.int64)})
         return motion[0]
 
+    def chain(self, prompt, *, generator: str | None = None, seconds: float | str = "auto", seed: int = 0,
+              **sampling_overrides):
+        """Chained and composed generation (contracts/README.md, "Editing, chaining and composing"): `prompt` is
+        a text split by the chain rule ("walk forward, then wave with the right hand, then bow"), or a list of
+        segment texts or motionscribe.editing.Segment; each segment's "while" splits it into a base and a
+        body-part prompt ("walk while waving the right hand"). `seconds` is every text segment's duration.
+        Segments are generated with seeds seed + 2i (base) and seed + 2i + 1 (part), joined by unconditional
+        in-betweening at the seams and decoded once, so a chain may run past max_tokens. Needs a masked
+        generator, by default the bundle's first (one plain segment also runs on an autoregressive one).
+        Returns an editing.ChainedMotion; bad requests raise RequestError as generate's do, plus too many
+        segments and unknown body parts."""
+        from . import editing
+
+        masked = [g["id"] for g in self.manifest["generators"] if g["kind"] == "masked"]
+        gen = self.generator(generator if generator is not None or not masked else masked[0])
+        settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
+        check_sampling(settings)
+        seed = check_seed(seed)
+        return editing.generate_chain(self, editing.segments_of(prompt, seconds), gen, settings, seed)
+
+    def request_token_count(self, gen: dict, seconds: float | str,
+                            token_count: int | None) -> tuple[int | None, float | None]:
+        """A request's duration as (token count or None for auto, clamped_from): an exact token_count in
+        1..max_tokens, else `seconds` ("auto" or positive seconds, clamped to 1..max_tokens tokens as the browser
+        does, clamped_from then the seconds asked for)."""
+        if token_count is not None:
+            return check_token_count(token_count, gen["max_tokens"]), None
+        if seconds == "auto":
+            return None, None
+        if isinstance(seconds, str):
+            raise RequestError(f'Duration must be "auto" or a positive number of seconds, got {seconds!r}')
+        downsample = self.tokenizer(gen["tokenizer"])["downsample"]
+        fps = float(self.manifest["motion"]["fps"])
+        token_count = token_count_for_seconds(seconds, fps, downsample, gen["max_tokens"])
+        return token_count, None if token_count == round(float(seconds) * fps / downsample) else float(seconds)
+
     def generate(self, text: str, *, generator: str | None = None, seconds: float | str = "auto",
-                 token_count: int | None = None, seed: int = 0, **sampling_overrides) -> GeneratedMotion:
+                 token_count: int | None = None, seed: int = 0, prefix: Sequence[int] = (),
+                 **sampling_overrides) -> GeneratedMotion:
         """Text to motion as the app's engine does it: `seconds` "auto" or a duration, or an exact
         token_count; sampling overrides (temperature, top_k, top_p, guidance_scale, steps) over the
         generator's manifest defaults.
@@ -152,23 +195,20 @@ class Bundle:
         seconds that are not a positive finite number; a token_count outside 1..max_tokens; a seed that is not
         a whole number; sampling settings out of range. Seconds longer (or shorter) than the generator's
         1..max_tokens tokens are clamped to the nearest, as the browser does, and the motion's clamped_from
-        records the seconds asked for."""
+        records the seconds asked for.
+
+        `prefix` (autoregressive generators): keep these first codes (say a motion's tokens[:k]) and write the
+        rest, as contracts/README.md's "Autoregressive prefix" says; the motion then has at least k + 1 tokens,
+        and a fixed duration must exceed k tokens."""
         gen = self.generator(generator)
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
         check_sampling(settings)
         seed = check_seed(seed)
         check_prompt(text)
-        tok = self.tokenizer(gen["tokenizer"])
         fps = float(self.manifest["motion"]["fps"])
-        clamped_from = None
-        if token_count is not None:
-            token_count = check_token_count(token_count, gen["max_tokens"])
-        elif seconds != "auto":
-            if isinstance(seconds, str):
-                raise RequestError(f'Duration must be "auto" or a positive number of seconds, got {seconds!r}')
-            token_count = token_count_for_seconds(seconds, fps, tok["downsample"], gen["max_tokens"])
-            if token_count != round(float(seconds) * fps / tok["downsample"]):
-                clamped_from = float(seconds)
-        codes = self.tokens(gen, self.encode_text(text), settings, seed, token_count)
+        token_count, clamped_from = self.request_token_count(gen, seconds, token_count)
+        if len(prefix) and gen["kind"] == "autoregressive":
+            check_prefix(prefix, gen["special_tokens"]["end"], gen["max_tokens"], token_count)
+        codes = self.tokens(gen, self.encode_text(text), settings, seed, token_count, prefix=prefix)
         return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings,
                                clamped_from)

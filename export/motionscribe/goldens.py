@@ -89,7 +89,7 @@ def _draw_cases(rand: np.random.Generator) -> list[dict]:
     ]
 
 
-def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias, min_tokens=1):
+def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias, min_tokens=1, prefix=None):
     rows = 2 if settings.guidance_scale != 1 else 1
     table = rand.normal(0, 1.0, (max_tokens, rows, K + 3)).astype(np.float32)
     table[:, :, K] += np.float32(end_bias)  # makes auto-duration cases stop early
@@ -101,11 +101,13 @@ def _ar_case(rand, name, K, max_tokens, n_tokens, seed, settings, end_bias, min_
 
     special = {"end": K, "begin": K + 1, "pad": K + 2}
     codes = sampling.generate_autoregressive(step_fn, special_tokens=special, max_tokens=max_tokens, seed=seed,
-                                             settings=settings, n_tokens=n_tokens, min_tokens=min_tokens)
-    return {"name": name, "codebook_size": K, "special_tokens": special, "max_tokens": max_tokens,
+                                             settings=settings, n_tokens=n_tokens, min_tokens=min_tokens,
+                                             prefix=prefix or ())
+    case = {"name": name, "codebook_size": K, "special_tokens": special, "max_tokens": max_tokens,
             "n_tokens": n_tokens, "min_tokens": min_tokens, "seed": seed,
             "settings": _settings_json(settings), "logits": tensor_json(table),
             "calls": calls, "codes": codes}
+    return case if prefix is None else {**case, "prefix": list(prefix)}
 
 
 def _masked_case(rand, name, N, C, K, seed, settings, inpaint):
@@ -176,9 +178,20 @@ def build_sampling_goldens() -> dict:
         length_floors.append({"length_logits": logits, "quantile": quantile, "max_tokens": 10,
                               "min_tokens": sampling.min_auto_tokens(logits, quantile, 10),
                               "auto_length": sampling.auto_length(logits, 10)})
+    # prefix-conditioned generation (contracts/README.md, "Autoregressive prefix"): the prefix codes are
+    # written without a draw; the end-heavy tables show `end` banned until one code past the prefix
+    autoregressive_prefix = [
+        _ar_case(rand, "prefix_auto_end_banned_past_prefix", 6, 10, None, 14, S(), 6.0, prefix=[5, 0, 3]),
+        _ar_case(rand, "prefix_auto_min_tokens_above_prefix", 6, 10, None, 15, S(), 6.0, min_tokens=6,
+                 prefix=[1, 1]),
+        _ar_case(rand, "prefix_auto_guided", 6, 10, None, 16, S(guidance_scale=2.0, top_p=0.9), 0.5,
+                 prefix=[2, 4, 4, 0]),
+        _ar_case(rand, "prefix_fixed_duration", 6, 10, 7, 17, S(top_k=3), 3.0, prefix=[0, 1, 2, 3, 4]),
+        _ar_case(rand, "prefix_t0_fills_to_max", 6, 5, None, 18, S(temperature=0), -5.0, prefix=[3, 3, 3, 3]),
+    ]
     return {"format": FORMAT_VERSION, "spec": "contracts/README.md#sampling", "prng": prng, "draws": draws,
             "masked_schedules": schedules, "length_floors": length_floors, "autoregressive": autoregressive,
-            "masked": masked}
+            "masked": masked, "autoregressive_prefix": autoregressive_prefix}
 
 
 # --- fixture_bundle.json --------------------------------------------------------------------------------

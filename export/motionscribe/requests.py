@@ -46,6 +46,20 @@ def check_token_count(n, max_tokens: int | None) -> int:
     return int(n)
 
 
+def check_prefix(prefix, codebook_size: int, max_tokens: int, n_tokens: int | None) -> list[int]:
+    """An autoregressive prefix: whole-number codes in 0..codebook_size-1, leaving at least one token to write
+    (fewer than max_tokens, and fewer than a fixed n_tokens); returns it as a list of ints."""
+    codes = list(prefix)
+    if not all(_whole(c) and 0 <= c < codebook_size for c in codes):
+        raise RequestError(f"Prefix codes must be whole numbers in 0..{codebook_size - 1}")
+    limit = max_tokens if n_tokens is None else n_tokens
+    if len(codes) >= limit:
+        what = f"this generator writes at most {max_tokens}" if n_tokens is None else \
+            f"the token count ({n_tokens}) must exceed it"
+        raise RequestError(f"The prefix is {len(codes)} tokens long, leaving nothing to generate: {what}")
+    return [int(c) for c in codes]
+
+
 def check_seed(seed) -> int:
     """The seed must be a whole number (engine.ts)."""
     if not _whole(seed):

@@ -12,7 +12,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .requests import check_sampling, check_token_count
+from .requests import check_prefix, check_sampling, check_token_count
 
 _U32 = 0xFFFFFFFF
 NEG_INF = float("-inf")
@@ -147,19 +147,28 @@ ARStepFn = Callable[[int, int], np.ndarray]
 
 def generate_autoregressive(step_fn: ARStepFn, *, special_tokens: dict, max_tokens: int, seed: int,
                             settings: SamplerSettings, n_tokens: int | None = None, min_tokens: int = 1,
-                            rng: Mulberry32 | None = None) -> list[int]:
+                            rng: Mulberry32 | None = None, prefix: Sequence[int] = ()) -> list[int]:
     """Codes of one generation. Fixed duration (n_tokens) emits n_tokens codes; auto duration (n_tokens None)
-    stops at `end`, which is banned before `min_tokens` codes (at least 1: see min_auto_tokens)."""
+    stops at `end`, which is banned before `min_tokens` codes (at least 1: see min_auto_tokens).
+
+    `prefix` (contracts/README.md, "Autoregressive prefix"): its k codes are written at steps 0..k-1 without
+    a PRNG draw (the step graph still runs, to fill the cache), and the sampler writes the rest: at least one
+    more code (auto duration bans `end` before max(min_tokens, k + 1)); a fixed n_tokens must exceed k."""
     end, begin, pad = special_tokens["end"], special_tokens["begin"], special_tokens["pad"]
     if n_tokens is not None:
         check_token_count(n_tokens, max_tokens)
     check_sampling(settings)
-    floor = n_tokens if n_tokens is not None else max(1, min(int(min_tokens), max_tokens))
+    prefix = check_prefix(prefix, end, max_tokens, n_tokens)
+    floor = n_tokens if n_tokens is not None else max(1, min(int(min_tokens), max_tokens), len(prefix) + 1)
     rng = rng or Mulberry32(seed)
     codes: list[int] = []
     token = begin
     for step in range(max_tokens if n_tokens is None else n_tokens):
         rows = np.asarray(step_fn(token, step))
+        if step < len(prefix):
+            token = prefix[step]
+            codes.append(token)
+            continue
         uncond = rows[1].tolist() if rows.shape[0] > 1 else None
         banned = [begin, pad] + ([end] if step < floor else [])
         token = draw(rows[0].tolist(), uncond, settings, rng, banned)

@@ -1,0 +1,379 @@
+"""Editing, chaining and composing (contracts/README.md, "Editing, chaining and composing"), read from the
+shared contract `contracts/editing.json`; web/engine/compose.ts is the app's twin.
+
+    from motionscribe import editing
+    editing.chain_split("walk forward, then wave with the right hand, then bow")
+    # ['walk forward', 'wave with the right hand', 'bow']
+    editing.compose_split("a person walks forward while waving the right hand")
+    # ComposeSplit(base='a person walks forward', part='waving the right hand', parts=('right arm',))
+
+The split rules are pure text; `plan_chain` turns segments' token counts into seam windows and seeds, and
+`generate_chain` runs a plan through a motionscribe.api.Bundle (the Python API's `Bundle.chain`).
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from . import sampling, step_functions
+from .api import GeneratedMotion
+from .paths import CONTRACTS_DIR
+from .requests import RequestError, check_prompt
+from .sampling import SamplerSettings
+
+# MOTIONSCRIBE_EDITING lets a packaged install point at a copy of the contract.
+DEFAULT_EDITING_PATH = Path(os.environ.get("MOTIONSCRIBE_EDITING", CONTRACTS_DIR / "editing.json"))
+STEP_MARKER = re.compile(r"^\(?[0-9]{1,2}[.)]$")
+_U32 = 2**32
+
+
+@dataclass(frozen=True)
+class PartRule:
+    phrases: tuple[tuple[str, ...], ...]   # each phrase as its lowercased words
+    parts: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class EditingContract:
+    body_parts: tuple[tuple[str, frozenset[int]], ...]    # (name, joints), in contract order
+    chain_separators: tuple[tuple[str, ...], ...]
+    end_punctuation: str
+    leading_words: frozenset[str]
+    trailing_words: frozenset[str]
+    max_segments: int
+    seam_tokens: int
+    context_tokens: int
+    compose_separators: tuple[tuple[str, ...], ...]
+    part_rules: tuple[PartRule, ...]
+    default_parts: tuple[str, ...]
+
+    @property
+    def part_names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.body_parts)
+
+
+def _phrase(text: str) -> tuple[str, ...]:
+    return tuple(text.lower().split())
+
+
+def _validate(raw: dict) -> EditingContract:
+    body_parts = tuple((p["name"], frozenset(int(j) for j in p["joints"])) for p in raw["body_parts"])
+    names = [name for name, _ in body_parts]
+    chain, compose = raw["chain"], raw["compose"]
+    rules = tuple(PartRule(tuple(_phrase(p) for p in r["phrases"]), tuple(r["parts"])) for r in compose["parts"])
+    for part in [p for r in rules for p in r.parts] + list(compose["default_parts"]):
+        if part not in names:
+            raise ValueError(f"editing contract: part {part!r} is not a body part ({', '.join(names)})")
+    if len(set(names)) != len(names) or any(not joints for _, joints in body_parts):
+        raise ValueError("editing contract: body parts need distinct names and at least one joint each")
+    if not all(len(c) == 1 for c in chain["end_punctuation"]):
+        raise ValueError("editing contract: end_punctuation entries are single characters")
+    return EditingContract(
+        body_parts=body_parts,
+        chain_separators=tuple(_phrase(s) for s in chain["separators"]),
+        end_punctuation="".join(chain["end_punctuation"]),
+        leading_words=frozenset(w.lower() for w in chain["leading_words"]),
+        trailing_words=frozenset(w.lower() for w in chain["trailing_words"]),
+        max_segments=int(chain["max_segments"]),
+        seam_tokens=int(chain["seam_tokens"]),
+        context_tokens=int(chain["context_tokens"]),
+        compose_separators=tuple(_phrase(s) for s in compose["separators"]),
+        part_rules=rules,
+        default_parts=tuple(compose["default_parts"]),
+    )
+
+
+def load_editing(path: str | Path | None = None) -> EditingContract:
+    with open(path or DEFAULT_EDITING_PATH, encoding="utf-8") as f:
+        return _validate(json.load(f))
+
+
+EDITING = load_editing()
+
+
+# --- words and phrases -----------------------------------------------------------------------------------
+
+def _key(word: str, contract: EditingContract) -> str:
+    return word.lower().rstrip(contract.end_punctuation)
+
+
+def _match(keys: Sequence[str], at: int, phrases: Sequence[tuple[str, ...]]) -> int:
+    """Length of the first phrase (in listed order) matching the words from `at` by key; 0 when none does."""
+    for phrase in phrases:
+        if tuple(keys[at: at + len(phrase)]) == phrase:
+            return len(phrase)
+    return 0
+
+
+def _tidy(words: list[str], contract: EditingContract) -> str:
+    """A segment's words without leading/trailing filler words and trailing end punctuation, one space apart."""
+    words = list(words)
+    while True:
+        if words and _key(words[0], contract) in contract.leading_words:
+            words.pop(0)
+        elif words and words[-1].rstrip(contract.end_punctuation) == "":
+            words.pop()
+        elif words and _key(words[-1], contract) in contract.trailing_words:
+            words.pop()
+        else:
+            break
+    if words:
+        words[-1] = words[-1].rstrip(contract.end_punctuation)
+    return " ".join(words)
+
+
+# --- chain split -----------------------------------------------------------------------------------------
+
+def chain_split(text: str, contract: EditingContract = EDITING) -> list[str]:
+    """A prompt as the segments of a chain, in order; more than max_segments raises RequestError."""
+    words = text.split()
+    keys = [_key(w, contract) for w in words]
+    markers_split = sum(1 for w in words if STEP_MARKER.match(w)) >= 2
+    segments: list[list[str]] = [[]]
+    i = 0
+    while i < len(words):
+        if STEP_MARKER.match(words[i]):
+            if markers_split:
+                segments.append([])
+            else:
+                segments[-1].append(words[i])   # an ordinary word, and its "." never ends the segment
+            i += 1
+            continue
+        length = _match(keys, i, contract.chain_separators)
+        if length:
+            segments.append([])
+            i += length
+            continue
+        segments[-1].append(words[i])
+        if words[i][-1] in contract.end_punctuation:
+            segments.append([])
+        i += 1
+    out = [s for s in (_tidy(seg, contract) for seg in segments) if s]
+    check_segment_count(len(out), contract)
+    return out
+
+
+def check_segment_count(count: int, contract: EditingContract = EDITING) -> None:
+    if count > contract.max_segments:
+        raise RequestError(f"The prompt makes {count} segments; at most {contract.max_segments} can be chained. "
+                           f"Join some steps or shorten the prompt.")
+
+
+# --- compose split ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ComposeSplit:
+    base: str
+    part: str | None
+    parts: tuple[str, ...]      # body part names, in body_parts order; () without a part
+
+
+def part_names_for(part_text: str, contract: EditingContract = EDITING) -> tuple[str, ...]:
+    """The body parts a part prompt names ("waving the right hand": right arm), by the contract's claiming
+    rule; default_parts when it names none."""
+    keys = [_key(w, contract) for w in part_text.split()]
+    claimed = [False] * len(keys)
+    found: set[str] = set()
+    for rule in contract.part_rules:
+        for phrase in rule.phrases:
+            for at in range(len(keys) - len(phrase) + 1):
+                span = range(at, at + len(phrase))
+                if tuple(keys[at: at + len(phrase)]) == phrase and not any(claimed[j] for j in span):
+                    for j in span:
+                        claimed[j] = True
+                    found.update(rule.parts)
+    chosen = found or set(contract.default_parts)
+    return tuple(name for name in contract.part_names if name in chosen)
+
+
+def compose_split(text: str, contract: EditingContract = EDITING) -> ComposeSplit:
+    """One segment as a base prompt and a body-part prompt ("walk while waving the right hand")."""
+    words = text.split()
+    keys = [_key(w, contract) for w in words]
+    for at in range(len(words)):
+        length = _match(keys, at, contract.compose_separators)
+        if length:
+            base, part = " ".join(words[:at]), " ".join(words[at + length:])
+            if base and part:
+                return ComposeSplit(base, part, part_names_for(part, contract))
+            break
+    return ComposeSplit(" ".join(words), None, ())
+
+
+# --- body parts and token-map columns --------------------------------------------------------------------
+
+def column_names(joint_groups: Sequence[Sequence[int]] | None, columns: int,
+                 contract: EditingContract = EDITING) -> list[str]:
+    """Each token-map column's body part name: the first body part sharing a joint with its group."""
+    names = []
+    for c in range(columns):
+        group = set(joint_groups[c]) if joint_groups else set()
+        names.append(next((name for name, joints in contract.body_parts if joints & group), f"column {c + 1}"))
+    return names
+
+
+def part_columns(parts: Sequence[str], joint_groups: Sequence[Sequence[int]] | None, columns: int,
+                 contract: EditingContract = EDITING) -> list[int]:
+    """The columns of the named body parts; a part the generator's columns do not have raises RequestError."""
+    names = column_names(joint_groups, columns, contract)
+    for part in parts:
+        if part not in names:
+            raise RequestError(f"Unknown body part {part!r}: this generator's columns are {', '.join(names)}")
+    return [c for c, name in enumerate(names) if name in parts]
+
+
+# --- plans: seams and seeds ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Seam:
+    boundary: int               # the first token of the later segment, in the chained map
+    window: tuple[int, int]     # [start, end) time steps inpainted together
+    editable: tuple[int, int]   # [start, end) time steps regenerated (every column)
+    seed: int
+
+
+@dataclass(frozen=True)
+class ChainPlan:
+    starts: tuple[int, ...]     # each segment's first token in the chained map
+    total: int                  # token count of the chained map
+    base_seeds: tuple[int, ...]
+    part_seeds: tuple[int, ...]
+    seams: tuple[Seam, ...]
+
+
+def plan_chain(lengths: Sequence[int], seed: int, contract: EditingContract = EDITING) -> ChainPlan:
+    """Where each segment lands, the seam windows and every seed, for segments of `lengths` tokens."""
+    n = len(lengths)
+    starts = tuple(int(v) for v in np.cumsum([0, *lengths[:-1]])) if n else ()
+    total = int(sum(lengths))
+    seams = []
+    for j in range(n - 1):
+        b = starts[j + 1]
+        h_l = min(contract.seam_tokens, lengths[j] // 2)
+        h_r = min(contract.seam_tokens, lengths[j + 1] // 2)
+        window = (max(0, b - h_l - contract.context_tokens), min(total, b + h_r + contract.context_tokens))
+        seams.append(Seam(b, window, (b - h_l, b + h_r), (seed + 2 * n + j) % _U32))
+    return ChainPlan(starts, total, tuple((seed + 2 * i) % _U32 for i in range(n)),
+                     tuple((seed + 2 * i + 1) % _U32 for i in range(n)), tuple(seams))
+
+
+# --- generation through a bundle (motionscribe.api.Bundle) -----------------------------------------------
+
+@dataclass(frozen=True)
+class Segment:
+    """One segment of a chain: a base prompt, optionally a part prompt for some body parts, a duration."""
+    base: str
+    part: str | None = None
+    parts: tuple[str, ...] = ()        # with a part and no parts: the parts the part prompt names
+    seconds: float | str = "auto"
+
+    @classmethod
+    def from_text(cls, text: str, seconds: float | str = "auto", contract: EditingContract = EDITING) -> "Segment":
+        split = compose_split(text, contract)
+        return cls(split.base, split.part, split.parts, seconds)
+
+    @property
+    def text(self) -> str:
+        return self.base if self.part is None else f"{self.base} while {self.part}"
+
+
+@dataclass(frozen=True)
+class SegmentResult:
+    segment: Segment
+    span: tuple[int, int]            # [start, end) tokens in the chained map
+    columns: tuple[int, ...]         # the part's columns (empty without a part)
+    base_tokens: np.ndarray          # [N_i, C] from the base prompt
+    tokens: np.ndarray               # [N_i, C] after the part's inpainting, before the seams
+    clamped_from: float | None = None
+
+
+def segments_of(prompt: str | Sequence[str | Segment], seconds: float | str = "auto",
+                contract: EditingContract = EDITING) -> list[Segment]:
+    """A chain's segments: a prompt split by the chain rule, or a list of segment texts / Segments."""
+    if isinstance(prompt, str):
+        items: list = chain_split(prompt, contract)
+    else:
+        items = list(prompt)
+        check_segment_count(len(items), contract)
+    segments = [item if isinstance(item, Segment) else Segment.from_text(item, seconds, contract) for item in items]
+    if not segments:
+        raise RequestError("Type a description of the motion first.")
+    return segments
+
+
+@dataclass
+class ChainedMotion(GeneratedMotion):
+    """A chained (and/or composed) motion: the whole map decoded once, with what each segment made.
+    clamped_from is the first segment duration that was clamped (each segment's own is in `segments`)."""
+    segments: tuple[SegmentResult, ...] = ()
+    seams: tuple[Seam, ...] = ()
+
+
+def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, seed: int,
+                   contract: EditingContract = EDITING):
+    """The contract's chain through `bundle` (motionscribe.api.Bundle): every segment (its base, then its part
+    inpainted), then the seams in order, then one decode of the whole map. Returns a ChainedMotion. The
+    request (prompts, durations, parts, generator kind) is checked before a generator runs."""
+    if gen["kind"] != "masked" and (len(segments) > 1 or any(s.part is not None for s in segments)):
+        raise RequestError(f"Chaining and composing need a masked generator; {gen['id']} is {gen['kind']} "
+                           f"(continue an autoregressive motion with a prefix instead)")
+    tok = bundle.tokenizer(gen["tokenizer"])
+    columns = tok["columns"]
+    plans = []
+    for segment in segments:
+        check_prompt(segment.base)
+        part_cols: tuple[int, ...] = ()
+        if segment.part is not None:
+            check_prompt(segment.part)
+            parts = segment.parts or part_names_for(segment.part, contract)
+            part_cols = tuple(part_columns(parts, tok.get("joint_groups"), columns, contract))
+        token_count, clamped_from = bundle.request_token_count(gen, segment.seconds, None)
+        plans.append((segment, part_cols, token_count, clamped_from))
+    texts = {}
+    for segment, *_ in plans:
+        for prompt in (segment.base, segment.part):
+            if prompt is not None and prompt not in texts:
+                texts[prompt] = bundle.encode_text(prompt)
+
+    made = []
+    for i, (segment, part_cols, token_count, clamped_from) in enumerate(plans):
+        base = bundle.tokens(gen, texts[segment.base], settings, (seed + 2 * i) % _U32, token_count)
+        tokens = base
+        if segment.part is not None:
+            editable = np.zeros(base.shape, bool)
+            editable[:, list(part_cols)] = True
+            tokens = bundle.tokens(gen, texts[segment.part], settings, (seed + 2 * i + 1) % _U32, len(base),
+                                   kept=base, editable=editable)
+        made.append((segment, part_cols, base, tokens, clamped_from))
+
+    plan = plan_chain([len(m[3]) for m in made], seed, contract)
+    chained = np.concatenate([m[3] for m in made], 0)
+    unguided = SamplerSettings(temperature=settings.temperature, top_k=settings.top_k, top_p=settings.top_p,
+                               guidance_scale=1.0, steps=settings.steps)
+    for j, seam in enumerate(plan.seams):
+        if seam.editable[0] == seam.editable[1]:
+            continue        # two one-token segments: nothing to regenerate (and no PRNG draw either way)
+        later = texts[made[j + 1][0].base]
+        model_fn = step_functions.OrtMaskedModel(bundle.session(gen["onnx"]), later.token_states,
+                                                 np.zeros_like(later.mask), guided=False)
+        start, end = seam.window
+        editable = np.zeros((end - start, columns), bool)
+        editable[seam.editable[0] - start: seam.editable[1] - start] = True
+        chained[start:end] = sampling.generate_masked(
+            model_fn, n_tokens=end - start, columns=columns, codebook_size=tok["codebook_size"],
+            special_tokens=gen["special_tokens"], seed=seam.seed, settings=unguided, kept=chained[start:end],
+            editable=editable, max_tokens=gen["max_tokens"])
+    results = tuple(SegmentResult(segment, (plan.starts[i], plan.starts[i] + len(tokens)), part_cols, base, tokens,
+                                  clamped_from)
+                    for i, (segment, part_cols, base, tokens, clamped_from) in enumerate(made))
+    clamped = [r.clamped_from for r in results if r.clamped_from is not None]
+    return ChainedMotion(
+        frames=bundle.decode(gen["tokenizer"], chained), tokens=chained, fps=float(bundle.manifest["motion"]["fps"]),
+        generator=gen["id"], seed=seed, settings=settings, clamped_from=clamped[0] if clamped else None,
+        segments=results, seams=plan.seams)
