@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -285,7 +285,7 @@ class Segment:
 
 @dataclass(frozen=True)
 class SegmentResult:
-    segment: Segment
+    segment: Segment                 # as generated: a part's parts resolved, in body_parts order
     span: tuple[int, int]            # [start, end) tokens in the chained map
     columns: tuple[int, ...]         # the part's columns (empty without a part)
     base_tokens: np.ndarray          # [N_i, C] from the base prompt
@@ -333,6 +333,7 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
             check_prompt(segment.part)
             parts = segment.parts or part_names_for(segment.part, contract)
             part_cols = tuple(part_columns(parts, tok.get("joint_groups"), columns, contract))
+            segment = replace(segment, parts=tuple(p for p in contract.part_names if p in parts))
         token_count, clamped_from = bundle.request_token_count(gen, segment.seconds, None)
         plans.append((segment, part_cols, token_count, clamped_from))
     texts = {}

@@ -1,7 +1,7 @@
 """Golden vectors shared with the TypeScript side (tests/fixtures/golden/, format in its README.md).
 
     uv run python -m motionscribe.goldens                      # sampling.json only
-    uv run python -m motionscribe.goldens --bundle ../public/models/fixtures   # + fixture_bundle.json
+    uv run python -m motionscribe.goldens --bundle ../public/models/fixtures   # + fixture_bundle.json, fixture_editing.json
 
 `sampling.json` pins the seeded sampler with fake models (logits tables), so the TS twin can be checked
 without ONNX; `fixture_bundle.json` pins the fixture bundle's graphs and full generations through ORT.
@@ -300,6 +300,94 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
             "generations": generations}
 
 
+# --- <bundle>_editing.json: chains, composition and AR prefixes through the bundle --------------------------
+
+# (name, request, seed, settings overrides): request {"prompt", "seconds"} is split by the chain rule,
+# {"segments": [...]} is taken as given; run on the bundle's first masked generator.
+CHAINS = [
+    ("chain_of_the_caption", {"prompt": GOLDEN_CAPTION, "seconds": "auto"}, 1234, {}),
+    ("three_segments_composed_seed_wraps",
+     {"prompt": "walk forward while waving the right hand, then bow, then turn around", "seconds": 1.2},
+     2**32 - 2, {}),
+    ("composed_single_segment", {"prompt": "a person walks while raising the left arm", "seconds": "auto"}, 5, {}),
+    ("past_max_tokens_one_token_segments",
+     {"segments": [{"base": "a person runs", "part": None, "parts": [], "seconds": 9.8},
+                   {"base": "jump", "part": "raise both arms", "parts": ["right arm", "left arm"], "seconds": 0.2},
+                   {"base": "bow", "part": None, "parts": [], "seconds": 0.2},
+                   {"base": "kick", "part": "shake the head", "parts": [], "seconds": 0.4}]},
+     77, {"temperature": 0.7, "top_k": 8, "top_p": 0.9, "guidance_scale": 3.0, "steps": 6}),
+]
+# (name, seed, settings overrides, n_tokens, prefix: (index of the golden generation whose codes start it, k)
+# or a literal list), on every autoregressive generator
+PREFIXES = [
+    ("auto_from_a_generation", 1234, {}, None, (0, 4)),
+    ("fixed_duration", 99, {"temperature": 0.8, "top_k": 10, "top_p": 1.0, "guidance_scale": 1.0}, 10, (0, 5)),
+    ("one_code_left", 3, {}, None, [5] * 48),
+]
+
+
+def _segment_json(seg) -> dict:
+    return {"base": seg.base, "part": seg.part, "parts": list(seg.parts), "seconds": seg.seconds}
+
+
+def build_editing_goldens(bundle_dir: str | Path) -> dict:
+    """Chained and composed generations (Bundle.chain) and AR prefix generations (Bundle.generate(prefix=...)),
+    with every intermediate map, so the TypeScript twin can find where it parts from the contract."""
+    from . import editing
+    from .api import Bundle
+    from .manifest import sha256_file
+
+    runtime = Bundle(bundle_dir)
+    manifest = runtime.manifest
+    chains = []
+    masked = [g for g in manifest["generators"] if g["kind"] == "masked"]
+    for gen in masked[:1]:
+        for name, request, seed, overrides in CHAINS:
+            if "prompt" in request:
+                segments = editing.segments_of(request["prompt"], request["seconds"])
+            else:
+                segments = [editing.Segment(s["base"], s["part"], tuple(s["parts"]), s["seconds"])
+                            for s in request["segments"]]
+            motion = runtime.chain(segments, generator=gen["id"], seed=seed, **overrides)
+            chains.append({
+                "name": name, "generator": gen["id"], "seed": seed, "request": request,
+                "settings": _settings_json(motion.settings, masked=True),
+                "segments": [{**_segment_json(r.segment), "n_tokens": r.span[1] - r.span[0], "span": list(r.span),
+                              "columns": list(r.columns), "base_tokens": r.base_tokens.tolist(),
+                              "tokens": r.tokens.tolist()} for r in motion.segments],
+                "seams": [{"boundary": s.boundary, "window": list(s.window), "editable": list(s.editable),
+                           "seed": s.seed} for s in motion.seams],
+                "tokens": motion.tokens.tolist(), "frame_count": int(motion.frames.shape[0]),
+                "frames_head": tensor_json(motion.frames[:8]), "frames_tail": tensor_json(motion.frames[-8:])})
+    prefixes = []
+    for gen in (g for g in manifest["generators"] if g["kind"] == "autoregressive"):
+        for name, seed, overrides, n_tokens, source in PREFIXES:
+            if isinstance(source, tuple):
+                index, k = source
+                seed0, overrides0, n0 = GENERATIONS["autoregressive"][index]
+                first = runtime.generate(GOLDEN_CAPTION, generator=gen["id"], seed=seed0, token_count=n0, **overrides0)
+                prefix = first.tokens.reshape(-1)[:k].tolist()
+            else:
+                prefix = list(source)
+            motion = runtime.generate(GOLDEN_CAPTION, generator=gen["id"], seed=seed, token_count=n_tokens,
+                                      prefix=prefix, **overrides)
+            text = runtime.encode_text(GOLDEN_CAPTION)
+            floor = 1 if n_tokens is not None else runtime.min_auto_tokens(gen, text, motion.settings)
+            prefixes.append({"name": name, "generator": gen["id"], "seed": seed,
+                             "settings": _settings_json(motion.settings), "n_tokens": n_tokens, "min_tokens": floor,
+                             "prefix": prefix, "tokens": motion.tokens.reshape(-1).tolist()})
+    return {"format": FORMAT_VERSION, "spec": "contracts/README.md#editing-chaining-and-composing",
+            "bundle": runtime.folder.resolve().relative_to(REPO_ROOT).as_posix(),
+            "manifest_sha256": sha256_file(runtime.folder / "manifest.json"), "caption": GOLDEN_CAPTION,
+            "chains": chains, "prefixes": prefixes}
+
+
+def editing_golden_name(bundle_golden_name: str) -> str:
+    """fixture_bundle.json -> fixture_editing.json (the bundle goldens' name with _editing for _bundle)."""
+    stem = bundle_golden_name.removesuffix(".json").removesuffix("_bundle")
+    return f"{stem}_editing.json"
+
+
 def write_json(path: Path, obj: dict) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(obj, separators=(",", ":")) + "\n", encoding="utf-8")
@@ -316,6 +404,7 @@ def main(argv=None) -> None:
     print(write_json(args.out / "sampling.json", build_sampling_goldens()))
     if args.bundle is not None:
         print(write_json(args.out / args.golden_name, build_bundle_goldens(args.bundle)))
+        print(write_json(args.out / editing_golden_name(args.golden_name), build_editing_goldens(args.bundle)))
 
 
 if __name__ == "__main__":
