@@ -111,6 +111,7 @@ def build_fixture_bundle(out_dir: str | Path = DEFAULT_OUT, seed: int = 0, golde
     validate_bundle(out_dir)
     if golden_dir is not None:
         goldens.write_json(golden_dir / "fixture_bundle.json", goldens.build_bundle_goldens(out_dir))
+        goldens.write_json(golden_dir / "fixture_editing.json", goldens.build_editing_goldens(out_dir))
     return manifest
 
 
@@ -119,7 +120,7 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--goldens", type=Path, default=goldens.GOLDEN_DIR,
-                        help="where fixture_bundle.json goes (default tests/fixtures/golden)")
+                        help="where fixture_bundle.json and fixture_editing.json go (default tests/fixtures/golden)")
     parser.add_argument("--no-goldens", action="store_true")
     args = parser.parse_args(argv)
     manifest = build_fixture_bundle(args.out, args.seed, None if args.no_goldens else args.goldens)
