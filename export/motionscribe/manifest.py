@@ -1,8 +1,9 @@
 """Model bundle manifests: build, write and validate `manifest.json` against `contracts/manifest.schema.json`.
 
 A bundle is one folder holding `manifest.json` and the files it names. `validate_bundle` checks the schema and
-that every ONNX file the manifest names exists, has the recorded size and sha256, and has the I/O the manifest
-records and the contract (contracts/README.md) requires for its role.
+that every file the manifest names exists with the recorded size and sha256 (the text tokenizer's files too, when
+`text_encoder.tokenizer_files` records them), and that each ONNX graph has the I/O the manifest records and the
+contract (contracts/README.md) requires for its role. `write_manifest` records the tokenizer files' sums.
 """
 from __future__ import annotations
 
@@ -17,6 +18,9 @@ from .paths import CONTRACTS_DIR
 
 SCHEMA_PATH = CONTRACTS_DIR / "manifest.schema.json"
 MANIFEST_NAME = "manifest.json"
+SCHEMA_VERSION = 1
+# The text tokenizer's files in text_encoder.tokenizer_dir (web/contracts/manifest.ts TOKENIZER_FILE_NAMES).
+TOKENIZER_FILE_NAMES = ("tokenizer.json", "tokenizer_config.json")
 
 # Exact I/O names per role, from contracts/README.md.
 CONTRACT_IO = {
@@ -90,10 +94,19 @@ def onnx_entry(path: str | Path, bundle_dir: str | Path | None = None) -> dict:
 
 def validate_manifest(manifest: dict) -> None:
     """Schema check plus the cross-references the schema cannot express."""
+    version = manifest.get("schema_version") if isinstance(manifest, dict) else None
+    if version is not None and version != SCHEMA_VERSION:
+        # Said first and alone: a newer format's other differences would only bury it.
+        raise BundleError(f"manifest has schema_version {json.dumps(version)}, and this code reads schema_version "
+                          f"{SCHEMA_VERSION} manifests only: the bundle was written for another version of MotionScribe")
     try:
         jsonschema.Draft7Validator(load_schema()).validate(manifest)
     except jsonschema.ValidationError as err:
         raise BundleError(f"manifest does not match the schema at {list(err.absolute_path)}: {err.message}") from err
+    sums = manifest["text_encoder"].get("tokenizer_files")
+    for name in TOKENIZER_FILE_NAMES if sums is not None else ():
+        if not any(f["file"] == name for f in sums):
+            raise BundleError(f"text_encoder.tokenizer_files has no entry for {name}")
     tokenizers = {t["id"]: t for t in manifest["tokenizers"]}
     if len(tokenizers) != len(manifest["tokenizers"]):
         raise BundleError("tokenizer ids must be unique")
@@ -141,20 +154,46 @@ def onnx_roles(manifest: dict):
             yield f"generators[{gen['id']}].length_estimator", "length_estimator", gen["length_estimator"]
 
 
+def _check_file(where: str, path: Path, entry: dict) -> None:
+    """Size, then sha256, of one file against its manifest entry, each failure naming the file."""
+    if not path.is_file():
+        raise BundleError(f"{where}: missing file {entry['file']} (looked for {path})")
+    size = path.stat().st_size
+    if size != entry["bytes"]:
+        how = "truncated, or from another bundle version" if size < entry["bytes"] else "from another bundle version"
+        raise BundleError(f"{where}: {entry['file']} is {size} bytes, manifest says {entry['bytes']} ({how}; {path})")
+    digest = sha256_file(path)
+    if digest != entry["sha256"]:
+        raise BundleError(f"{where}: sha256 of {entry['file']} is {digest}, the manifest says {entry['sha256']}: "
+                          f"the file is damaged or from another bundle version ({path})")
+
+
+def _load_graph(where: str, path: Path, entry: dict) -> onnx.ModelProto:
+    try:
+        return onnx.load(str(path), load_external_data=False)
+    except Exception as err:  # protobuf raises its own DecodeError, among others
+        raise BundleError(f"{where}: {entry['file']} is not a readable ONNX model ({type(err).__name__}: {err}; {path})") from err
+
+
+def _read_manifest(bundle_dir: Path) -> dict:
+    path = bundle_dir / MANIFEST_NAME
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as err:
+        raise BundleError(f"{path}: no manifest.json in this folder") from err
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise BundleError(f"{path}: is not valid JSON ({err})") from err
+
+
 def validate_bundle(bundle_dir: str | Path) -> dict:
     """Validate `<bundle_dir>/manifest.json` and every file it names; returns the manifest."""
     bundle_dir = Path(bundle_dir)
-    manifest = json.loads((bundle_dir / MANIFEST_NAME).read_text(encoding="utf-8"))
+    manifest = _read_manifest(bundle_dir)
     validate_manifest(manifest)
     for where, role, entry in onnx_roles(manifest):
         path = bundle_dir / entry["file"]
-        if not path.is_file():
-            raise BundleError(f"{where}: missing file {entry['file']}")
-        if path.stat().st_size != entry["bytes"]:
-            raise BundleError(f"{where}: {entry['file']} is {path.stat().st_size} bytes, manifest says {entry['bytes']}")
-        if sha256_file(path) != entry["sha256"]:
-            raise BundleError(f"{where}: sha256 of {entry['file']} does not match the manifest")
-        model = onnx.load(str(path), load_external_data=False)
+        _check_file(where, path, entry)
+        model = _load_graph(where, path, entry)
         inputs, outputs = graph_io(model)
         for kind, actual, recorded in (("inputs", inputs, entry["inputs"]), ("outputs", outputs, entry["outputs"])):
             if actual != recorded:
@@ -164,10 +203,27 @@ def validate_bundle(bundle_dir: str | Path) -> dict:
             raise BundleError(f"{where}: I/O names {[t['name'] for t in inputs]} -> {[t['name'] for t in outputs]}"
                               f" differ from the contract {want_in} -> {want_out}")
     tokenizer_dir = bundle_dir / manifest["text_encoder"]["tokenizer_dir"]
-    for name in ("tokenizer.json", "tokenizer_config.json"):
+    sums = {f["file"]: f for f in manifest["text_encoder"].get("tokenizer_files", [])}
+    for name in TOKENIZER_FILE_NAMES:
         if not (tokenizer_dir / name).is_file():
-            raise BundleError(f"text_encoder.tokenizer_dir lacks {name}")
+            raise BundleError(f"text_encoder.tokenizer_dir lacks {name} (looked for {tokenizer_dir / name})")
+        if name in sums:
+            _check_file("text_encoder.tokenizer_files", tokenizer_dir / name, sums[name])
     return manifest
+
+
+def tokenizer_files(bundle_dir: str | Path, tokenizer_dir: str) -> list[dict]:
+    """The `text_encoder.tokenizer_files` entries: size and sha256 of the text tokenizer's files as they are now."""
+    folder = Path(bundle_dir) / tokenizer_dir
+    return [{"file": name, "sha256": sha256_file(folder / name), "bytes": (folder / name).stat().st_size}
+            for name in TOKENIZER_FILE_NAMES]
+
+
+def with_file_sums(bundle_dir: str | Path, manifest: dict) -> dict:
+    """The manifest with `text_encoder.tokenizer_files` recorded (after `onnx`, where the schema lists it)."""
+    text_encoder = {k: v for k, v in manifest["text_encoder"].items() if k != "tokenizer_files"}
+    text_encoder["tokenizer_files"] = tokenizer_files(bundle_dir, text_encoder["tokenizer_dir"])
+    return {**manifest, "text_encoder": text_encoder}
 
 
 def build_manifest(*, id: str, title: str, motion: dict, text_encoder: dict, tokenizers: list[dict],
@@ -202,7 +258,32 @@ def dumps(obj, indent: int = 2, _level: int = 0) -> str:
 
 
 def write_manifest(bundle_dir: str | Path, manifest: dict) -> Path:
+    """Writes `<bundle_dir>/manifest.json`, recording the text tokenizer files' sums as they are in that folder."""
+    manifest = with_file_sums(bundle_dir, manifest)
     validate_manifest(manifest)
     path = Path(bundle_dir) / MANIFEST_NAME
     path.write_text(dumps(manifest) + "\n", encoding="utf-8")
     return path
+
+
+def add_file_sums(bundle_dir: str | Path) -> Path:
+    """Records the tokenizer files' sums in a committed bundle's manifest, changing nothing else (no ONNX re-export)."""
+    bundle_dir = Path(bundle_dir)
+    return write_manifest(bundle_dir, _read_manifest(bundle_dir))
+
+
+def main(argv=None) -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Record the text tokenizer files' size and sha256 in bundle manifests "
+                                                 "(the ONNX entries already carry theirs), then validate each bundle.")
+    parser.add_argument("bundles", nargs="+", help="bundle folders, e.g. ../public/models/bandai")
+    args = parser.parse_args(argv)
+    for folder in args.bundles:
+        path = add_file_sums(folder)
+        validate_bundle(folder)
+        print(f"{path}: tokenizer files recorded; bundle valid")
+
+
+if __name__ == "__main__":
+    main()

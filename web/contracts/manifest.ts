@@ -10,6 +10,8 @@ export interface OnnxFile {
   file: string; sha256: string; bytes: number; opset?: number;
   inputs: TensorSpec[]; outputs: TensorSpec[];
 }
+/** Size and sha256 of a file that is not an ONNX graph (the text tokenizer's files). */
+export interface FileSum { file: string; sha256: string; bytes: number }
 export interface TokenizerSpec {
   id: string; kind: 'conv1d' | 'conv2d' | 'joint2d'; codebook_size: number; downsample: number;
   columns: number; joint_groups?: number[][]; parameters?: number; encoder: OnnxFile; decoder: OnnxFile;
@@ -31,7 +33,10 @@ export interface Manifest {
     fps: number; max_frames: number; min_frames?: number; joints: 18;
     normalisation: { origin: string; unit: string; y_axis: 'down' | 'up'; mean?: number[][]; std?: number[][] };
   };
-  text_encoder: { name: string; tokenizer_dir: string; max_tokens: number; hidden_size: number; pooling: 'mean'; onnx: OnnxFile };
+  text_encoder: {
+    name: string; tokenizer_dir: string; max_tokens: number; hidden_size: number; pooling: 'mean'; onnx: OnnxFile;
+    tokenizer_files?: FileSum[];
+  };
   tokenizers: TokenizerSpec[];
   generators: GeneratorSpec[];
   metrics?: { source?: string; values?: Record<string, number> };
@@ -62,8 +67,17 @@ function describe(error: ErrorObject): string {
   }
 }
 
+/** The manifest schema_version this app reads. */
+export const SCHEMA_VERSION = 1;
+
 /** Validates parsed JSON as a manifest; `file` names it in error messages. */
 export function validateManifest(json: unknown, file: string): Manifest {
+  // Said first and alone: a newer format's other differences would only bury it.
+  const version = (json as { schema_version?: unknown } | null)?.schema_version;
+  if (typeof json === 'object' && json !== null && !Array.isArray(json) && version !== undefined && version !== SCHEMA_VERSION) {
+    throw new ManifestError(file, [`has schema_version ${JSON.stringify(version)}, and this app reads schema_version ${SCHEMA_VERSION} `
+      + 'manifests only: the bundle was written for another version of MotionScribe']);
+  }
   if (!validateSchema(json)) {
     // oneOf/anyOf failures repeat their branches' errors; the branch errors already say what is wrong.
     const errors = (validateSchema.errors ?? []).filter((e) => e.keyword !== 'oneOf' && e.keyword !== 'anyOf');
@@ -78,6 +92,10 @@ const REQUIRED_SPECIALS = { autoregressive: ['end', 'begin', 'pad'], masked: ['m
 
 function crossFieldProblems(m: Manifest): string[] {
   const problems: string[] = [];
+  const sums = m.text_encoder.tokenizer_files;
+  for (const name of sums ? TOKENIZER_FILE_NAMES : []) {
+    if (!sums!.some((f) => f.file === name)) problems.push(`field /text_encoder/tokenizer_files has no entry for ${name}`);
+  }
   const duplicates = (ids: string[]) => ids.filter((id, i) => ids.indexOf(id) !== i);
   for (const id of duplicates(m.tokenizers.map((t) => t.id))) problems.push(`tokenizer id "${id}" is used twice`);
   for (const id of duplicates(m.generators.map((g) => g.id))) problems.push(`generator id "${id}" is used twice`);
@@ -109,14 +127,22 @@ function crossFieldProblems(m: Manifest): string[] {
   return problems;
 }
 
-export interface BundleFile { role: string; file: string; bytes?: number }
+/** `sha256`: set for the text tokenizer's files when the manifest has them (ONNX sums are checked as each graph loads). */
+export interface BundleFile { role: string; file: string; bytes?: number; sha256?: string }
+
+/** The text tokenizer's files in text_encoder.tokenizer_dir, as transformers.js reads them. */
+export const TOKENIZER_FILE_NAMES = ['tokenizer.json', 'tokenizer_config.json'] as const;
 
 /** Every file the manifest names (paths relative to the bundle folder), with the size it should have. */
 export function bundleFiles(m: Manifest): BundleFile[] {
+  const tokenizerFile = (role: string, name: string): BundleFile => {
+    const sum = m.text_encoder.tokenizer_files?.find((f) => f.file === name);
+    return { role, file: joinRelative(m.text_encoder.tokenizer_dir, name), bytes: sum?.bytes, sha256: sum?.sha256 };
+  };
   const files: BundleFile[] = [
     { role: 'text encoder', file: m.text_encoder.onnx.file, bytes: m.text_encoder.onnx.bytes },
-    { role: 'text tokenizer', file: joinRelative(m.text_encoder.tokenizer_dir, 'tokenizer.json') },
-    { role: 'text tokenizer config', file: joinRelative(m.text_encoder.tokenizer_dir, 'tokenizer_config.json') },
+    tokenizerFile('text tokenizer', 'tokenizer.json'),
+    tokenizerFile('text tokenizer config', 'tokenizer_config.json'),
   ];
   for (const t of m.tokenizers) {
     files.push({ role: `tokenizer "${t.id}" encoder`, file: t.encoder.file, bytes: t.encoder.bytes });

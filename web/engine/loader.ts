@@ -19,6 +19,12 @@ export class LoadError extends Error {
   }
 }
 
+/** Lowercase hex sha256 of `bytes` (Web Crypto: the page, the worker and Node all have it). */
+export async function sha256Hex(bytes: Uint8Array): Promise<string> {
+  const digest = await crypto.subtle.digest('SHA-256', bytes as Uint8Array<ArrayBuffer>);
+  return Array.from(new Uint8Array(digest), (b) => b.toString(16).padStart(2, '0')).join('');
+}
+
 export function fetchLoader(fetchImpl: typeof fetch = (...args) => fetch(...args)): Loader {
   async function get(location: string): Promise<Response> {
     let response: Response;

@@ -2,6 +2,7 @@
 // manifest and the contract. The same code runs in the browser worker and in Node (Vitest).
 import * as ort from 'onnxruntime-web/wasm';
 import type { OnnxFile } from '../contracts/manifest';
+import { sha256Hex } from './loader';
 
 export { ort };
 
@@ -52,11 +53,6 @@ export class ModelLoadError extends Error {
   }
 }
 
-export async function sha256Hex(bytes: Uint8Array): Promise<string> {
-  const digest = await crypto.subtle.digest('SHA-256', bytes as Uint8Array<ArrayBuffer>);
-  return Array.from(new Uint8Array(digest), (b) => b.toString(16).padStart(2, '0')).join('');
-}
-
 /**
  * Creates a session from a model's bytes, checking the bytes against the manifest's sha256 and the
  * session's input/output names against both the manifest entry and the names the contract requires.
@@ -69,14 +65,18 @@ export async function createSession(
 ): Promise<ort.InferenceSession> {
   const digest = await sha256Hex(bytes);
   if (digest !== spec.sha256) {
-    throw new ModelLoadError(`${role} "${spec.file}" has sha256 ${digest}, the manifest says ${spec.sha256}`, spec.file);
+    throw new ModelLoadError(
+      `${role} "${spec.file}" has sha256 ${digest}, the manifest says ${spec.sha256}: the file is damaged or from another bundle version`,
+      spec.file,
+    );
   }
   configureRuntime();
   let session: ort.InferenceSession;
   try {
     session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
   } catch (err) {
-    throw new ModelLoadError(`Could not load ${role} "${spec.file}": ${(err as Error).message ?? err}`, spec.file);
+    // Its bytes matched the manifest, so the manifest itself names a file that is not a usable ONNX graph.
+    throw new ModelLoadError(`Could not load ${role} "${spec.file}" as an ONNX model: ${(err as Error).message ?? err}`, spec.file);
   }
   const check = (kind: 'input' | 'output', actual: readonly string[], declared: string[], required: readonly string[]) => {
     const missing = [...new Set([...declared, ...required])].filter((name) => !actual.includes(name));
