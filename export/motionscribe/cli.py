@@ -33,6 +33,7 @@ COMMANDS: dict = {
         "sanity": ("motionscribe.eval.sanity", "evaluator sanity rows"),
         "fit": ("motionscribe.eval.fit", "generator fit report (train pieces against val)"),
         "durations": ("motionscribe.eval.durations", "auto-duration seconds of a shipped bundle's generators"),
+        "editing": ("motionscribe.eval.editing", "editing, chaining and composing measured (locality, seams, content)"),
         "train-evaluator": ("motionscribe.eval.train_evaluator", "train the evaluator (motion/text embeddings)"),
         "tables": ("motionscribe.eval.tables", "markdown tables from results files"),
         "mpjpe-golden": ("motionscribe.eval.mpjpe_golden", "golden MPJPE for the web app"),
