@@ -18,7 +18,7 @@ test('a span and one body part regenerate alone; undo and redo restore the token
   await page.getByLabel('Describe a motion').fill('a person walks forward and waves');
   await page.getByRole('button', { name: 'Generate' }).click();
   await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible({ timeout: 90_000 });
-  await expect(page.getByTestId('edit-unavailable')).toHaveText('Editing needs a motion made by the masked generator.');
+  await expect(page.getByTestId('edit-unavailable')).toHaveText('Span and part editing need a motion made by the masked generator.');
 
   await page.getByLabel('Generator').selectOption('masked_joint2d');
   await page.getByRole('radio').nth(1).check();

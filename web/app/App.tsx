@@ -5,6 +5,8 @@ import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
 import { ClipPicker } from './ClipPicker';
 import { EditPanel, type EditSource } from './EditPanel';
+import { ChainPanel } from './ChainPanel';
+import type { ChainRequest, GenerateResult } from '../engine/api';
 import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
 import { ExportPanel } from './ExportPanel';
@@ -14,7 +16,7 @@ import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
 import { KeypointExports } from './KeypointExports';
 import { makeMotion, motionDigest, type Motion } from './motion';
 import { readMotionFiles, takeChosenFiles } from './motionFile';
-import { generationProvenance } from './provenance';
+import { chainPrompt, chainProvenance, generationProvenance } from './provenance';
 import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
@@ -136,7 +138,7 @@ export function App() {
       const madeBy = generatorTitle(manifest.generators, result.generator);
       const entry: HistoryEntry = {
         id: (history[0]?.id ?? 0) + 1, prompt: values.text, generatorTitle: madeBy, seed: result.seed, motion,
-        values, summary, provenance, shareUrl, edit: spec.kind === 'masked' ? { result, request } : undefined,
+        values, summary, provenance, shareUrl, edit: { result, request },
       };
       setHistory((h) => withEntry(h, entry));
       setGenerated({ motion, summary, name: `motionscribe-${result.seed}`, provenance, shareUrl, historyId: entry.id, generatorTitle: madeBy,
@@ -151,6 +153,27 @@ export function App() {
     } finally {
       setBusy(false);
     }
+  }
+
+  /** A chain or composition from the chain panel, shown, kept in history and exported like any generation. */
+  function showChain(result: GenerateResult, request: ChainRequest) {
+    const made = manifest?.generators.find((g) => g.id === result.generator);
+    if (!manifest || !made) return;
+    const motion = makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis);
+    const n = request.segments.length;
+    const summary = `${result.frameCount} frames (${(result.frameCount / result.fps).toFixed(1)} s), ${n} segment${n === 1 ? '' : 's'}, seed ${result.seed}`;
+    const provenance = chainProvenance(request, result, made, manifest);
+    const madeBy = generatorTitle(manifest.generators, result.generator);
+    const prompt = chainPrompt(request);
+    const edit: EditSource = { result, request: { ...toRequest(values, made), text: prompt } };
+    // No share link: a link regenerates a plain prompt, not a chain.
+    const entry: HistoryEntry = {
+      id: (history[0]?.id ?? 0) + 1, prompt, generatorTitle: madeBy, seed: result.seed, motion, values, summary, provenance,
+      shareUrl: window.location.href, edit,
+    };
+    setHistory((h) => withEntry(h, entry));
+    setGenerated({ motion, summary, name: `motionscribe-chain-${result.seed}`, provenance, historyId: entry.id, generatorTitle: madeBy, edit, editKey: ++editKeys });
+    setStatus({ kind: 'idle', message: `Generated a chain: ${summary} in ${result.timings.total_ms.toFixed(0)} ms.` });
   }
 
   function restore(entry: HistoryEntry) {
@@ -172,7 +195,7 @@ export function App() {
       const stem = files[0].name.replace(/(\.motion)?\.(json|zip)$/i, '');
       setGenerated({
         motion: file.motion, summary: `${file.format} from ${label}, ${file.motion.frameCount} frames at ${file.motion.fps} fps`,
-        name: stem, units: file.units,
+        name: stem, units: file.units, editKey: ++editKeys,
         provenance: file.provenance ?? { source: 'imported', created: new Date().toISOString(), imported_from: `${label} (${file.format})` },
       });
       setStatus({ kind: 'idle', message: `Opened ${label}: ${file.format}, ${file.motion.frameCount} frames at ${file.motion.fps} fps.` });
@@ -221,6 +244,10 @@ export function App() {
         status={status}
         onDismiss={() => setStatus({ kind: 'idle', message: manifest ? 'Ready.' : 'No model bundle loaded.' })}
       />
+      {manifest && !noGenerator && (
+        <ChainPanel values={values} spec={spec} manifest={manifest} client={client} busy={busy} setBusy={setBusy}
+          onStatus={setStatus} onGenerated={showChain} />
+      )}
       <ClipPicker clips={clips} selected={clipId} onSelect={setClipId} />
       {clipError && <p className="error" role="alert">{clipError}</p>}
       <section className="players">
@@ -237,6 +264,7 @@ export function App() {
           </div>
           {generated && manifest && (
             <EditPanel key={generated.editKey ?? 0} source={generated.edit ?? null} client={client} manifest={manifest}
+              imported={generated.edit ? undefined : { motion: generated.motion, prompt: generated.provenance.prompt }}
               onResult={(result, message) => {
                 setGenerated((g) => g && { ...g, motion: makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis) });
                 setStatus({ kind: 'idle', message });

@@ -1,23 +1,30 @@
-// Span and part editing under the generated player: pick token steps and body parts, regenerate only those
-// with the masked generator (everything else keeps its tokens), undo/redo, and see which frames changed.
+// Editing under the generated player: pick token steps and body parts and regenerate only those with the
+// masked generator (everything else keeps its tokens); continue a motion or regenerate it from a step (the
+// autoregressive generator by its prefix, the masked one by inpainting the tail); undo/redo over all of it,
+// with the frames each edit changed. An imported motion is encoded with the masked generator's tokenizer first.
 import { useState } from 'react';
-import type { Manifest } from '../contracts/manifest';
+import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { VALUES_PER_FRAME } from '../contracts/skeleton';
 import type { GenerateRequest, GenerateResult } from '../engine/api';
+import { resolveSampling } from '../engine/samplingSettings';
 import type { EngineClient } from '../worker/client';
+import { CompositionTimeline } from './CompositionTimeline';
 import {
-  canRedo, canUndo, changedFrames, current, editableMask, newStack, partNames, push, redo, undo, type EditStack,
+  canRedo, canUndo, changedFrames, current, editableMask, extendedMap, newStack, partNames, push, redo, stepsFor, undo, type EditStack,
 } from './editing';
 import { describeError } from './errors';
+import type { Motion } from './motion';
 
-/** What an edit starts from: a masked generator's result and the request that made it. */
+/** What an edit starts from: a generator's result and the request that made it. */
 export interface EditSource { result: GenerateResult; request: GenerateRequest }
 
-interface EditState { result: GenerateResult; changed: { first: number; last: number } | null }
+interface EditState extends EditSource { changed: { first: number; last: number } | null }
 
 interface Props {
-  /** null: the motion on screen cannot be edited (not from a masked generator). Give the panel a new key per source. */
+  /** The motion on screen when it was generated (null: imported, or nothing). Give the panel a new key per source. */
   source: EditSource | null;
+  /** An imported motion, editable once encoded, and the prompt it came with. */
+  imported?: { motion: Motion; prompt?: string };
   client: EngineClient | null;
   manifest: Manifest | null;
   /** Shows an edit's (or an undo's) result in the player. */
@@ -25,58 +32,130 @@ interface Props {
   onError: (message: string) => void;
 }
 
-export const EDIT_UNAVAILABLE = 'Editing needs a motion made by the masked generator.';
+export const EDIT_UNAVAILABLE = 'Span and part editing need a motion made by the masked generator.';
+const NO_MOTION = 'Generate a motion, or open one, to edit it.';
 
-export function EditPanel({ source, client, manifest, onResult, onError }: Props) {
-  const [stack, setStack] = useState<EditStack<EditState> | null>(() => (source ? newStack({ result: source.result, changed: null }) : null));
-  const timeSteps = source ? source.result.tokens.length / source.result.columns : 0;
+function tooLong(spec: GeneratorSpec, steps: number, fps: number, downsample: number): string | null {
+  if (steps <= spec.max_tokens) return null;
+  return `This motion is ${steps} steps long; ${spec.title} edits motions of at most ${spec.max_tokens} steps (${(spec.max_tokens * downsample / fps).toFixed(1)} s).`;
+}
+
+export function EditPanel({ source, imported, client, manifest, onResult, onError }: Props) {
+  const [stack, setStack] = useState<EditStack<EditState> | null>(() => (source ? newStack({ ...source, changed: null }) : null));
+  const state = stack && current(stack);
+  const timeSteps = state ? state.result.tokens.length / state.result.columns : 0;
   const [start, setStart] = useState(0);
   const [end, setEnd] = useState(timeSteps);
   const [columns, setColumns] = useState<number[]>([]);
-  const [text, setText] = useState(source?.request.text ?? '');
+  const [text, setText] = useState(source?.request.text ?? imported?.prompt ?? '');
   const [seed, setSeed] = useState((source?.request.seed ?? 0) + 1);
+  const [extraSeconds, setExtraSeconds] = useState(2);
   const [busy, setBusy] = useState(false);
 
-  const spec = source && manifest?.generators.find((g) => g.id === source.result.generator);
-  const tokenizer = spec && manifest?.tokenizers.find((t) => t.id === spec.tokenizer);
-  if (!source || !stack || !spec || spec.kind !== 'masked' || !tokenizer) {
+  const encoder = manifest?.generators.find((g) => g.kind === 'masked');
+  if (!state || !stack) {
+    const canEncode = Boolean(imported && encoder && client);
     return (
-      <section className="edit-panel disabled" data-testid="edit-panel" aria-disabled="true">
-        <h2>Edit a span or body part</h2>
-        <p className="muted" data-testid="edit-unavailable">{EDIT_UNAVAILABLE}</p>
+      <section className="edit-panel disabled" data-testid="edit-panel" aria-disabled={canEncode ? undefined : 'true'}>
+        <h2>Edit</h2>
+        <p className="muted" data-testid="edit-unavailable">
+          {imported ? (encoder ? `An opened motion is edited as ${encoder.title} tokens: encode it first (the player then shows the decoded motion).`
+            : 'This bundle has no masked generator to edit an opened motion with.') : NO_MOTION}
+        </p>
+        {imported && (
+          <div className="row">
+            <button type="button" disabled={!canEncode || busy} onClick={encodeImported}>{busy ? 'Encoding…' : `Encode for editing (${encoder?.tokenizer ?? 'no tokenizer'})`}</button>
+          </div>
+        )}
       </section>
     );
   }
 
-  const state = current(stack);
-  const { result } = state;
+  async function encodeImported() {
+    if (!client || !manifest || !encoder || !imported) return;
+    setBusy(true);
+    try {
+      const r = await client.reconstruct({ frames: imported.motion.frames, fps: imported.motion.fps, tokenizer: encoder.tokenizer });
+      const steps = r.tokens.length / r.columns;
+      const defaults = resolveSampling(encoder.defaults);
+      const result: GenerateResult = {
+        frames: r.motion, frameCount: r.frameCount, fps: r.fps, tokens: r.tokens, columns: r.columns, generator: encoder.id, seed: 0,
+        timings: { text_ms: 0, generate_ms: r.timings.encode_ms, decode_ms: r.timings.decode_ms, total_ms: r.timings.total_ms },
+      };
+      const request: GenerateRequest = {
+        text, generator: encoder.id, seconds: r.frameCount / r.fps, seed: 0,
+        temperature: defaults.temperature, topK: defaults.topK, topP: defaults.topP, guidance: defaults.guidance, steps: defaults.steps,
+      };
+      setStack(newStack({ result, request, changed: null }));
+      setEnd(steps);
+      onResult(result, `Encoded the opened motion as ${steps} steps of ${r.tokenizer} tokens (MPJPE ${r.mpjpe.toFixed(4)} units`
+        + `${r.droppedFrames ? `, last ${r.droppedFrames} frames left out` : ''}); the player shows the decoded motion, which edits start from.`);
+    } catch (err) {
+      onError(describeError(err, 'reconstruct'));
+    } finally {
+      setBusy(false);
+    }
+  }
+
+  const { result, request } = state;
+  const spec = manifest?.generators.find((g) => g.id === result.generator);
+  const tokenizer = spec && manifest?.tokenizers.find((t) => t.id === spec.tokenizer);
+  if (!spec || !tokenizer) return null;
+  const masked = spec.kind === 'masked';
   const C = result.columns;
   const names = partNames(tokenizer.joint_groups, C);
   const downsample = tokenizer.downsample;
   const fps = result.fps;
-  const lo = Math.min(start, end);
-  const hi = Math.max(start, end);
+  const lo = Math.min(start, end, timeSteps);
+  const hi = Math.min(Math.max(start, end), timeSteps);
   const mask = editableMask(timeSteps, C, { start: lo, end: hi, columns });
   const empty = !mask.some((v) => v === 1);
   const pct = (frame: number) => `${(100 * frame) / result.frameCount}%`;
+  const lengthProblem = tooLong(spec, timeSteps, fps, downsample);
+  const extra = Number.isFinite(extraSeconds) && extraSeconds > 0 ? stepsFor(extraSeconds, fps, downsample) : 0;
+  const continueProblem = lengthProblem ?? (extra === 0 ? 'Give a positive number of seconds to continue by.'
+    : timeSteps + extra > spec.max_tokens ? `Continuing by ${extra} steps would make ${timeSteps + extra}; ${spec.title} writes at most ${spec.max_tokens}.` : null);
+  const fromProblem = lo < 1 ? 'Move "From step" past 0 to keep some tokens.' : lo >= timeSteps ? 'Move "From step" before the end.' : lengthProblem;
+  const spanProblem = !masked ? EDIT_UNAVAILABLE : lengthProblem ?? (empty ? 'Select at least one step.' : null);
 
-  async function regenerate() {
-    if (!client || !source) return;
+  async function run(next: GenerateRequest, describe: (changed: ReturnType<typeof changedFrames>) => string) {
+    if (!client) return;
     setBusy(true);
     try {
-      const request: GenerateRequest = {
-        ...source.request, text, seed, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: mask },
-      };
-      const next = await client.generate(request);
-      const changed = changedFrames(result.frames, next.frames, VALUES_PER_FRAME);
-      setStack((s) => (s ? push(s, { result: next, changed }) : s));
-      onResult(next, `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: `
-        + (changed ? `frames ${changed.first}-${changed.last} changed.` : 'no frame changed.'));
+      const made = await client.generate(next);
+      // The segments of a chain stay where they were: every edit here keeps the steps before it.
+      const kept = result.composition && { ...made, composition: result.composition };
+      const shown = kept ?? made;
+      const changed = changedFrames(result.frames, shown.frames, VALUES_PER_FRAME);
+      setStack((s) => (s ? push(s, { result: shown, request: next, changed }) : s));
+      onResult(shown, describe(changed));
     } catch (err) {
       onError(describeError(err, 'generate'));
     } finally {
       setBusy(false);
     }
+  }
+  const framesText = (changed: ReturnType<typeof changedFrames>) => (changed ? `frames ${changed.first}-${changed.last} changed.` : 'no frame changed.');
+  const base = { ...request, text, seed, prefix: undefined, inpaint: undefined };
+
+  function resampleSpan() {
+    void run({ ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: mask } },
+      (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
+  }
+
+  function regenerateFrom() {
+    const next: GenerateRequest = masked
+      ? { ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: editableMask(timeSteps, C, { start: lo, end: timeSteps, columns: [] }) } }
+      // Autoregressive: the first lo codes written as they are, the rest drawn; a fixed length stays that length.
+      : { ...base, prefix: result.tokens.slice(0, lo), tokenCount: request.seconds === 'auto' && request.tokenCount === undefined ? undefined : timeSteps };
+    void run(next, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
+  }
+
+  function continueMotion() {
+    const next: GenerateRequest = masked
+      ? { ...base, tokenCount: timeSteps + extra, inpaint: extendedMap(result.tokens, C, extra) }
+      : { ...base, prefix: result.tokens.slice(), tokenCount: timeSteps + extra };
+    void run(next, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
   }
 
   function move(next: EditStack<EditState>, verb: string) {
@@ -87,10 +166,11 @@ export function EditPanel({ source, client, manifest, onResult, onError }: Props
   const changed = state.changed;
   return (
     <section className="edit-panel" data-testid="edit-panel" data-tokens={Array.from(result.tokens).join(',')}
-      data-columns={C} data-edit-index={stack.index}>
-      <h2>Edit a span or body part</h2>
+      data-columns={C} data-edit-index={stack.index} data-generator-kind={spec.kind}>
+      <h2>Edit</h2>
+      {result.composition && <CompositionTimeline composition={result.composition} columnNames={names} frameCount={result.frameCount} />}
       <div className="edit-timeline" data-testid="edit-timeline" aria-hidden="true">
-        <div className="edit-selection" style={{ left: pct(lo * downsample), width: pct((hi - lo) * downsample) }} />
+        <div className="edit-selection" style={{ left: pct(lo * downsample), width: pct(((masked ? hi : timeSteps) - lo) * downsample) }} />
         {changed && (
           <div className="edit-changed" data-testid="edit-changed-band"
             style={{ left: pct(changed.first), width: pct(changed.last - changed.first + 1) }} />
@@ -99,19 +179,21 @@ export function EditPanel({ source, client, manifest, onResult, onError }: Props
       <p className="muted" data-testid="edit-changed">
         {changed ? `frames ${changed.first}-${changed.last} changed` : stack.index > 0 ? 'no frame changed' : 'no edits yet'}
       </p>
+      {!masked && <p className="muted" data-testid="edit-unavailable">{EDIT_UNAVAILABLE}</p>}
+      {lengthProblem && <p className="unavailable" data-testid="edit-too-long">{lengthProblem}</p>}
       <div className="row">
         <label className="field">
           <span>From step {lo} ({((lo * downsample) / fps).toFixed(2)} s)</span>
-          <input type="range" min={0} max={timeSteps} step={1} value={start} aria-label="Edit from step"
+          <input type="range" min={0} max={timeSteps} step={1} value={Math.min(start, timeSteps)} aria-label="Edit from step"
             onChange={(e) => setStart(Number(e.target.value))} />
         </label>
         <label className="field">
           <span>To step {hi} ({((hi * downsample) / fps).toFixed(2)} s)</span>
-          <input type="range" min={0} max={timeSteps} step={1} value={end} aria-label="Edit to step"
-            onChange={(e) => setEnd(Number(e.target.value))} />
+          <input type="range" min={0} max={timeSteps} step={1} value={Math.min(end, timeSteps)} aria-label="Edit to step" disabled={!masked}
+            title={masked ? undefined : EDIT_UNAVAILABLE} onChange={(e) => setEnd(Number(e.target.value))} />
         </label>
       </div>
-      <fieldset className="field">
+      <fieldset className="field" disabled={!masked} title={masked ? undefined : 'One autoregressive token covers the whole body.'}>
         <legend>Body parts (none ticked: all)</legend>
         <div className="row">
           {names.map((name, c) => (
@@ -134,10 +216,27 @@ export function EditPanel({ source, client, manifest, onResult, onError }: Props
         </label>
       </div>
       <div className="row">
-        <button type="button" onClick={regenerate} disabled={busy || empty || !client || !text.trim()}>Resample selection</button>
+        <button type="button" onClick={resampleSpan} disabled={busy || spanProblem !== null || !client || !text.trim()}
+          title={spanProblem ?? undefined}>Resample selection</button>
+        <button type="button" onClick={regenerateFrom} disabled={busy || fromProblem !== null || !client || !text.trim()}
+          title={fromProblem ?? `Keep steps 0-${lo - 1}, write the rest again`}>Resample from step {lo}</button>
+        <label className="field">
+          <span>Continue by (s)</span>
+          <input type="number" min={0.2} step={0.2} value={Number.isFinite(extraSeconds) ? extraSeconds : ''} aria-label="Continue by (s)"
+            onChange={(e) => setExtraSeconds(e.target.valueAsNumber)} />
+        </label>
+        <button type="button" onClick={continueMotion} disabled={busy || continueProblem !== null || !client || !text.trim()}
+          title={continueProblem ?? undefined}>Continue</button>
         <button type="button" onClick={() => move(undo(stack), 'Undone')} disabled={busy || !canUndo(stack)}>Undo</button>
         <button type="button" onClick={() => move(redo(stack), 'Redone')} disabled={busy || !canRedo(stack)}>Redo</button>
       </div>
+      {(spanProblem || fromProblem || continueProblem) && (
+        <ul className="muted small edit-reasons" data-testid="edit-reasons">
+          {spanProblem && <li>Resample selection: {spanProblem}</li>}
+          {fromProblem && <li>Resample from step {lo}: {fromProblem}</li>}
+          {continueProblem && <li>Continue: {continueProblem}</li>}
+        </ul>
+      )}
     </section>
   );
 }

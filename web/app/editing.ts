@@ -82,3 +82,17 @@ export function undo<T>(s: EditStack<T>): EditStack<T> {
 export function redo<T>(s: EditStack<T>): EditStack<T> {
   return canRedo(s) ? { states: s.states, index: s.index + 1 } : s;
 }
+
+/** A masked map extended by `extra` steps at the end: the old tokens kept, the new steps editable (continuation by inpainting). */
+export function extendedMap(tokens: Int32Array, columns: number, extra: number): { tokens: Int32Array; editable: Uint8Array } {
+  const out = new Int32Array(tokens.length + extra * columns);
+  out.set(tokens);
+  const editable = new Uint8Array(out.length);
+  editable.fill(1, tokens.length);
+  return { tokens: out, editable };
+}
+
+/** Token steps for `seconds` more motion (at least one). */
+export function stepsFor(seconds: number, fps: number, downsample: number): number {
+  return Math.max(1, Math.round((seconds * fps) / downsample));
+}

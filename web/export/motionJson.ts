@@ -17,6 +17,16 @@ export interface Provenance {
   token_count?: number;
   sampling?: { temperature: number; top_k: number; top_p: number; guidance_scale: number; steps?: number };
   bundle?: { id: string; title: string; code_version?: string; created?: string };
+  /** A chained or composed generation: each segment's prompts, duration, seeds and frames, and the seams. */
+  chain?: ChainProvenance;
+}
+
+export interface ChainProvenance {
+  segments: {
+    prompt: string; duration: 'auto' | number; seed: number; start_frame: number; end_frame: number;
+    part?: { prompt: string; parts: string[]; seed: number };
+  }[];
+  seams: { start_frame: number; end_frame: number; seed: number }[];
 }
 
 export interface MotionDocument {
