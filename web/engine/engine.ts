@@ -3,10 +3,11 @@ import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
 import {
   GenerateRequestError, TextInputError, type ChainRequest, type GenerateProgress, type GenerateRequest, type GenerateResult,
-  type LoadProgress, type ReconstructRequest, type ReconstructResult,
+  type LoadProgress, type ReconstructRequest, type ReconstructResult, type Understood,
 } from './api';
 import { CHAIN, columnPartNames } from '../contracts/editing';
 import { chainCalls, generateChain, type PlannedSegment } from './compose';
+import { partsNamed } from './promptSplit';
 import { tokenCountForSeconds, tokenTiming } from './duration';
 import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator, type Generator } from './generators';
 import { fetchLoader, type Loader } from './loader';
@@ -17,6 +18,7 @@ import { mulberry32 } from './sampling';
 import { checkSampling, resolveSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
 import { TextEncoderModel } from './text';
+import { loadUnderstanding, type Understanding } from './understanding';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
 
 export interface EngineOptions {
@@ -30,6 +32,8 @@ const now = () => performance.now();
 export class Engine {
   private readonly generators = new Map<string, Promise<Generator>>();
   private readonly tokenizers = new Map<string, Promise<MotionTokenizer>>();
+  /** The bundle's "Understood as" rule; null when its manifest names no understanding file. */
+  private understanding: Understanding | null = null;
 
   private constructor(
     readonly manifest: Manifest,
@@ -51,6 +55,7 @@ export class Engine {
     const textBytes = await loader.read(loader.resolve(manifestLocation, manifest.text_encoder.onnx.file));
     const text = await TextEncoderModel.create(manifest, folder, textBytes);
     const engine = new Engine(manifest, manifestLocation, loader, text, onProgress);
+    engine.understanding = await loadUnderstanding(manifest, manifestLocation, loader);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
     if (manifest.generators.length > 0) await engine.generator(manifest.generators[0].id);
     else await engine.tokenizer(manifest.tokenizers[0].id);
@@ -194,8 +199,9 @@ export class Engine {
       }
       let part: { tokens: ReturnType<typeof tokenize>; columns: number[] } | undefined;
       if (segment.part) {
-        if (segment.part.parts.length === 0) throw new GenerateRequestError(`${label(i)}the part prompt names no body part`);
-        const columns = segment.part.parts.map((name) => {
+        // No parts given: the parts the part prompt names (contracts/editing.json compose.parts), as editing.py does.
+        const parts = segment.part.parts.length ? segment.part.parts : partsNamed(segment.part.text);
+        const columns = parts.map((name) => {
           const c = names.indexOf(name);
           if (c < 0) throw new GenerateRequestError(`${label(i)}this generator's columns are ${names.join(', ')}; it has no "${name}"`);
           return c;
@@ -239,7 +245,9 @@ export class Engine {
       const span = {
         text: segment.text, seconds: segment.seconds, startStep: at, endStep: at + p.length,
         startFrame: at * ds, endFrame: (at + p.length) * ds, seed: chain.seeds.base[i],
-        ...(segment.part && p.part && { part: { ...segment.part, columns: [...p.part.columns], seed: chain.seeds.part[i] } }),
+        ...(segment.part && p.part && {
+          part: { text: segment.part.text, parts: p.part.columns.map((c) => names[c]), columns: [...p.part.columns], seed: chain.seeds.part[i] },
+        }),
       };
       at += p.length;
       return span;
@@ -253,6 +261,13 @@ export class Engine {
       generator: spec.id, seed: req.seed, composition: { segments, seams },
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
     };
+  }
+
+  /** How `text` is understood (nearest known content and style, in or out of domain); null without an understanding file. */
+  async understand(text: string): Promise<Understood | null> {
+    if (!this.understanding) return null;
+    const condition = await this.text.encodeTokens(this.text.tokenize(text));
+    return this.understanding.understand(text, condition.sentenceEmbedding);
   }
 
   async generate(req: GenerateRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
@@ -307,6 +322,7 @@ export class Engine {
       generator: spec.id,
       seed: req.seed,
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
+      ...(this.understanding && { understood: this.understanding.understand(req.text, text.sentenceEmbedding) }),
     };
   }
 }
