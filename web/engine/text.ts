@@ -1,4 +1,4 @@
-// Text conditioning: transformers.js tokenizer from the bundle (our origin / file system only), then the
+// Text conditioning: transformers.js tokenizer from the bundle (its own origin or the file system, never a remote hub), then the
 // text encoder ONNX.
 import { AutoTokenizer, env, type PreTrainedTokenizer } from '@huggingface/transformers';
 import type { Manifest } from '../contracts/manifest';
@@ -8,16 +8,19 @@ import { tokenizerFolder } from './tokenizerFolder';
 
 /**
  * transformers.js 4.3 skips its local-file check when the local path is a full http(s) URL (and remote
- * loading is off), so on the web it wants a root-relative path on our origin; in Node, a file path.
+ * loading is off), so on the web it wants a root-relative path; in Node, a file path.
  */
 export function localModelPath(bundleFolder: string): string {
   if (!/^https?:/.test(bundleFolder)) return bundleFolder;
-  const url = new URL(bundleFolder);
-  const here = (globalThis as { location?: { origin: string } }).location?.origin;
-  if (here !== undefined && url.origin !== here) {
-    throw new Error(`The text tokenizer must be on this site (${here}), not ${url.origin}`);
-  }
-  return url.pathname;
+  return new URL(bundleFolder).pathname;
+}
+
+/**
+ * transformers.js's fetch, with root-relative paths resolved on the bundle's origin: the page's own for the
+ * app, the widget's site when the widget's worker (a blob: URL, no base to resolve against) runs elsewhere.
+ */
+export function fetchOnOrigin(origin: string): typeof fetch {
+  return (input, init) => fetch(typeof input === 'string' && input.startsWith('/') ? new URL(input, origin) : input, init);
 }
 
 /** Loads `tokenizerDir` (relative to the bundle folder) with transformers.js, never reaching a remote host. */
@@ -25,6 +28,7 @@ export async function loadTextTokenizer(bundleFolder: string, tokenizerDir: stri
   env.allowRemoteModels = false;
   env.allowLocalModels = true;
   env.localModelPath = localModelPath(bundleFolder);
+  if (/^https?:/.test(bundleFolder)) env.fetch = fetchOnOrigin(new URL(bundleFolder).origin);
   env.useBrowserCache = false;
   env.useFSCache = false;
   env.useWasmCache = false;
