@@ -28,7 +28,13 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
   const seconds = (): number | 'auto' => (values.duration === 'auto' && spec && supportsAuto(spec) ? 'auto' : values.seconds);
   const [drafts, setDrafts] = useState<SegmentDraft[]>(() => draftsFromPrompt(values.text, seconds()));
   // The list follows the prompt: typing in it re-splits (edits to the list are for the prompt on screen).
-  useEffect(() => setDrafts(draftsFromPrompt(values.text, seconds())), [values.text]); // eslint-disable-line react-hooks/exhaustive-deps
+  useEffect(() => setDrafts(draftsFromPrompt(values.text, seconds())), [values.text]);
+  // Folded until the prompt chains or composes (or the user opens it), so a plain prompt keeps the player near the form.
+  const [open, setOpen] = useState(false);
+  const chained = drafts.length > 1 || drafts.some((d) => d.part.trim() !== '');
+  useEffect(() => {
+    if (chained) setOpen(true);
+  }, [chained]);
 
   const masked = spec?.kind === 'masked';
   const tokenizer = spec && manifest?.tokenizers.find((t) => t.id === spec.tokenizer);
@@ -57,8 +63,9 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
   }
 
   return (
-    <section className={`chain-panel${masked ? '' : ' disabled'}`} data-testid="chain-panel" aria-labelledby="chain-title">
-      <h2 id="chain-title">Chain and compose</h2>
+    <details className={`chain-panel${masked ? '' : ' disabled'}`} data-testid="chain-panel" open={open}
+      onToggle={(e) => setOpen(e.currentTarget.open)}>
+      <summary><h2>Chain and compose</h2> <span className="muted small">{drafts.length} segment{drafts.length === 1 ? '' : 's'}</span></summary>
       <p className="muted small">
         The prompt splits into segments at "then", "after that", "next", commas and numbered steps, and a segment into
         a base and a body-part prompt at "while"; edit them here. Each segment is generated, then the seams between
@@ -119,6 +126,6 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
         </button>
         {masked && problem && drafts.length > 0 && <p className="unavailable" data-testid="chain-problem">{problem}</p>}
       </div>
-    </section>
+    </details>
   );
 }
