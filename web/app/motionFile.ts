@@ -20,6 +20,8 @@ import { makeMotion, type Motion } from './motion';
 /** Longest motion accepted: 10 minutes at 20 fps; far beyond any clip, small enough not to stall the tab. */
 export const MAX_FILE_FRAMES = 12_000;
 export const MAX_FILE_BYTES = 32 * 1024 * 1024;
+/** Highest frame rate accepted: well past any capture rate (mocap runs at 120-240 fps). */
+export const MAX_FPS = 1000;
 
 export class MotionFileError extends Error {
   constructor(message: string) {
@@ -48,6 +50,46 @@ function describe(error: ErrorObject): string {
   return `${at} ${error.message ?? 'is invalid'}`;
 }
 
+/** Largest magnitude a float32 holds: a coordinate past it would become Infinity in the motion. */
+const FLOAT32_MAX = 3.4028234663852886e38;
+
+/** A value as a short quote for a message: a whole bad subtree (megabytes, or nested too deep to print) must not be. */
+export function preview(value: unknown, max = 60): string {
+  let text: string;
+  try {
+    text = JSON.stringify(value) ?? String(value);
+  } catch {
+    text = Array.isArray(value) ? 'an array nested too deep' : typeof value;
+  }
+  return text.length > max ? `${text.slice(0, max)}… (${text.length} characters)` : text;
+}
+
+function checkFps(fps: unknown): number {
+  if (typeof fps !== 'number' || !(fps > 0) || !(fps <= MAX_FPS)) {
+    throw new MotionFileError(`"fps" must be a positive number, got ${preview(fps)} (and at most ${MAX_FPS})`);
+  }
+  return fps;
+}
+
+/** The last checks every import passes: coordinates a float32 holds, and at least one joint in some frame. */
+function playable(file: MotionFile): MotionFile {
+  const { frames, frameCount } = file.motion;
+  let present = false;
+  for (let i = 0; i < frames.length; i++) {
+    const v = frames[i];
+    if (Number.isNaN(v)) continue;
+    if (!Number.isFinite(v)) {
+      const t = Math.floor(i / VALUES_PER_FRAME), j = Math.floor((i % VALUES_PER_FRAME) / 2);
+      throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) is too far out to draw (beyond ±${FLOAT32_MAX.toPrecision(3)} once read)`);
+    }
+    present = true;
+  }
+  if (!present) {
+    throw new MotionFileError(`None of the ${frameCount} frames has a joint in it (every joint is missing or below the confidence the format needs)`);
+  }
+  return file;
+}
+
 function frameError(t: number, what: string): MotionFileError {
   return new MotionFileError(`frames[${t}] ${what}; each frame must be ${JOINT_COUNT} [x, y] pairs in COCO-18 order`);
 }
@@ -61,8 +103,8 @@ function readFrames(nested: unknown): Float32Array {
     if (joints.length !== JOINT_COUNT) throw frameError(t, `has ${joints.length} joints`);
     joints.forEach((xy: unknown, j) => {
       const [x, y] = Array.isArray(xy) && xy.length === 2 ? xy : [];
-      if (typeof x !== 'number' || typeof y !== 'number' || !Number.isFinite(x) || !Number.isFinite(y)) {
-        throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${JSON.stringify(xy)}`);
+      if (typeof x !== 'number' || typeof y !== 'number' || !(Math.abs(x) <= FLOAT32_MAX) || !(Math.abs(y) <= FLOAT32_MAX)) {
+        throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${preview(xy)}`);
       }
       out[t * VALUES_PER_FRAME + j * 2] = x;
       out[t * VALUES_PER_FRAME + j * 2 + 1] = y;
@@ -82,7 +124,17 @@ export function parseMotionFile(text: string, defaultFps: number, keypointFps = 
   return parseMotionJson(json, defaultFps, keypointFps, 'The file');
 }
 
+/** Every import's one way out: a playable motion, or MotionFileError (keypoint errors reworded as one). */
 function parseMotionJson(json: unknown, defaultFps: number, keypointFps: number, name: string): MotionFile {
+  try {
+    return playable(motionFromJson(json, defaultFps, keypointFps, name));
+  } catch (err) {
+    if (err instanceof KeypointFileError) throw new MotionFileError(err.message);
+    throw err;
+  }
+}
+
+function motionFromJson(json: unknown, defaultFps: number, keypointFps: number, name: string): MotionFile {
   if (isComfyUiList(json)) return fromPixels(posesFromComfyUi(json as unknown[], name), keypointFps, '');
   if (frameFormat(json)) return fromPixels(posesFromFrames([{ name, json }]), keypointFps, '');
   if (Array.isArray(json)) return { motion: makeMotion(readFrames(json), defaultFps, 'down'), format: 'frames array' };
@@ -91,13 +143,7 @@ function parseMotionJson(json: unknown, defaultFps: number, keypointFps: number,
     throw new MotionFileError('Expected {"fps": number, "frames": [[[x, y] × 18] × T]}, a bare frames array, a MotionScribe motion file or OpenPose / ControlNet / ComfyUI keypoints');
   }
   const file = json as { frames: unknown; fps?: unknown; caption?: unknown; id?: unknown };
-  let fps = defaultFps;
-  if (file.fps !== undefined) {
-    if (typeof file.fps !== 'number' || !(file.fps > 0) || !Number.isFinite(file.fps)) {
-      throw new MotionFileError(`"fps" must be a positive number, got ${JSON.stringify(file.fps)}`);
-    }
-    fps = file.fps;
-  }
+  const fps = file.fps === undefined ? defaultFps : checkFps(file.fps);
   return {
     motion: makeMotion(readFrames(file.frames), fps, 'down'),
     caption: typeof file.caption === 'string' ? file.caption : undefined,
@@ -108,7 +154,7 @@ function parseMotionJson(json: unknown, defaultFps: number, keypointFps: number,
 
 function fromDocument(json: object): MotionFile {
   if ((json as { format?: unknown }).format !== MOTION_FORMAT) {
-    throw new MotionFileError(`Unknown "format" ${JSON.stringify((json as { format?: unknown }).format)}; expected "${MOTION_FORMAT}"`);
+    throw new MotionFileError(`Unknown "format" ${preview((json as { format?: unknown }).format)}; expected "${MOTION_FORMAT}"`);
   }
   if (!validateDocument(json)) {
     const problems = (validateDocument.errors ?? []).filter((e) => e.keyword !== 'oneOf').map(describe);
@@ -117,10 +163,14 @@ function fromDocument(json: object): MotionFile {
   if (json.frames.length > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${json.frames.length} frames; at most ${MAX_FILE_FRAMES} are accepted`);
   const frames = new Float32Array(json.frames.length * VALUES_PER_FRAME).fill(NaN);
   json.frames.forEach((joints, t) => joints.forEach((xy, j) => {
+    // The schema says "number", which 1e999 (read as Infinity) and 1e39 (Infinity as a float32) both are.
+    if (xy && !xy.every((v) => Math.abs(v) <= FLOAT32_MAX)) {
+      throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${preview(xy)}`);
+    }
     if (xy) frames.set(xy, t * VALUES_PER_FRAME + j * 2);
   }));
   return {
-    motion: makeMotion(frames, json.fps, json.y_axis), caption: json.caption, format: 'MotionScribe motion',
+    motion: makeMotion(frames, checkFps(json.fps), json.y_axis), caption: json.caption, format: 'MotionScribe motion',
     provenance: json.provenance, units: json.units,
   };
 }
@@ -197,7 +247,7 @@ export async function readMotionFiles(files: (Blob & { name: string })[], defaul
     if (!frameFormat(frames[0].json)) {
       throw new MotionFileError(`${frames[0].name} is not an OpenPose or ControlNet keypoint file; several files must be one keypoint file per frame`);
     }
-    return fromPixels(posesFromFrames(frames), keypointFps, ` (${frames.length} files)`);
+    return playable(fromPixels(posesFromFrames(frames), keypointFps, ` (${frames.length} files)`));
   } catch (err) {
     if (err instanceof KeypointFileError) throw new MotionFileError(err.message);
     throw err;

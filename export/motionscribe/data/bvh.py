@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 _AXES = {"X": 0, "Y": 1, "Z": 2}
+# Seconds per frame a BVH may give: 10 kHz down to one frame a minute (capture runs at 30-240 fps).
+MIN_FRAME_TIME, MAX_FRAME_TIME = 1e-4, 60.0
 
 
 class BvhError(ValueError):
@@ -58,6 +60,35 @@ def _tokens(text: str):
             yield tok
 
 
+def _short(token: str, limit: int = 24) -> str:
+    """A token quoted for a message, cut short: a file's stray token may be any length."""
+    return repr(token if len(token) <= limit else token[:limit] + "...")
+
+
+def _count(token: str, what: str) -> int:
+    if not token.isdigit():
+        raise BvhError(f"{what} needs a count, got {_short(token)}")
+    return int(token)
+
+
+def _is_float(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _number(token: str, what: str) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise BvhError(f"{what}: {_short(token)} is not a number") from None
+    if not np.isfinite(value):
+        raise BvhError(f"{what}: {_short(token)} is not a finite number")
+    return value
+
+
 def parse_bvh(text: str) -> Bvh:
     """Parse a BVH file's text. Raises BvhError on a malformed file."""
     head, sep, motion_text = text.partition("MOTION")
@@ -88,7 +119,7 @@ def parse_bvh(text: str) -> Bvh:
                     name = toks[i + 1]
                     i += 2
                     if t == "JOINT" and not stack:
-                        raise BvhError(f"JOINT {name} outside a ROOT")
+                        raise BvhError(f"JOINT {_short(name)} outside a ROOT")
                 names.append(name)
                 parents.append(stack[-1] if stack else -1)
                 offsets.append([0.0, 0.0, 0.0])
@@ -107,18 +138,20 @@ def parse_bvh(text: str) -> Bvh:
                 stack.pop()
                 i += 1
             elif t == "OFFSET":
-                offsets[stack[-1]] = [float(v) for v in toks[i + 1 : i + 4]]
+                if not stack:
+                    raise BvhError("OFFSET outside a joint")
+                offsets[stack[-1]] = [_number(v, f"OFFSET of {_short(names[stack[-1]])}") for v in toks[i + 1 : i + 4]]
                 i += 4
             elif t == "CHANNELS":
-                n = int(toks[i + 1])
+                n = _count(toks[i + 1], "CHANNELS")
                 chans = toks[i + 2 : i + 2 + n]
                 for c in chans:
                     if len(c) != 9 or c[0] not in _AXES or c[1:] not in ("position", "rotation"):
-                        raise BvhError(f"unknown channel {c!r} on {names[stack[-1]]}")
+                        raise BvhError(f"unknown channel {_short(c)} on {_short(names[stack[-1]])}")
                 channels[stack[-1]] = chans
                 i += 2 + n
             else:
-                raise BvhError(f"unexpected token {t!r} in HIERARCHY")
+                raise BvhError(f"unexpected token {_short(t)} in HIERARCHY")
     except IndexError as exc:
         raise BvhError("HIERARCHY ends early") from exc
     if stack:
@@ -129,11 +162,19 @@ def parse_bvh(text: str) -> Bvh:
     m = re.search(r"Frames:\s*(\d+)\s*Frame Time:\s*([-+0-9.eE]+)", motion_text)
     if not m:
         raise BvhError("MOTION lacks 'Frames:' / 'Frame Time:'")
-    n_frames, frame_time = int(m.group(1)), float(m.group(2))
-    if frame_time <= 0:
-        raise BvhError(f"bad Frame Time {frame_time}")
+    n_frames, frame_time = int(m.group(1)), _number(m.group(2), "Frame Time")
+    if not MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME:
+        raise BvhError(f"bad Frame Time {frame_time:g}: seconds per frame must be {MIN_FRAME_TIME:g} to {MAX_FRAME_TIME:g}")
     n_chan = sum(len(c) for c in channels)
-    values = np.array(motion_text[m.end() :].split(), dtype=np.float64)
+    tokens = motion_text[m.end() :].split()
+    try:
+        values = np.array(tokens, dtype=np.float64)
+    except ValueError:
+        bad = next(k for k, tok in enumerate(tokens) if not _is_float(tok))
+        raise BvhError(f"MOTION value {bad} (frame {bad // max(n_chan, 1)}) is {_short(tokens[bad])}, not a number") from None
+    if not np.isfinite(values).all():
+        bad = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise BvhError(f"MOTION value {bad} (frame {bad // max(n_chan, 1)}) is {_short(tokens[bad])}, not a finite number")
     if values.size < n_frames * n_chan:
         raise BvhError(f"MOTION has {values.size} values, expected {n_frames} x {n_chan}")
     motion = values[: n_frames * n_chan].reshape(n_frames, n_chan)
@@ -149,7 +190,12 @@ def parse_bvh(text: str) -> Bvh:
 
 
 def read_bvh(path: str | Path) -> Bvh:
-    return parse_bvh(Path(path).read_text())
+    data = Path(path).read_bytes()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise BvhError(f"not a BVH text file: byte {err.start} is not UTF-8 or ASCII text") from None
+    return parse_bvh(text)
 
 
 def axis_rotation(axis: int, degrees: np.ndarray) -> np.ndarray:
