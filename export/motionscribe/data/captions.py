@@ -20,9 +20,60 @@ _ADJ_NOUNS = ["person", "person", "figure", "character", "individual"]
 _SLOT = re.compile(r"\{(\w+)\}")
 
 
+class CaptionError(KeyError):
+    """A clip whose captions cannot be made: its content or style has no phrase bank entry, or a phrase bank
+    file is malformed. A build turns it into that clip's rejection reason."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
 @lru_cache(maxsize=4)
 def load_bank(path: str | None = None) -> dict:
     return json.loads(Path(path or BANK_PATH).read_text())
+
+
+def _check_entries(where: str, entries: object, lists: tuple[str, ...], required: tuple[str, ...]) -> list[str]:
+    if not isinstance(entries, dict):
+        return [f"{where} must be an object of name -> phrases"]
+    problems = []
+    for name, entry in entries.items():
+        if not isinstance(entry, dict):
+            problems.append(f"{where}.{name} must be an object")
+            continue
+        for key in required:
+            if key not in entry:
+                problems.append(f"{where}.{name} lacks {key!r}")
+        for key, value in entry.items():
+            if key == "neutral":
+                if not isinstance(value, bool):
+                    problems.append(f"{where}.{name}.neutral must be true or false")
+            elif key not in lists:
+                problems.append(f"{where}.{name} has unknown field {key!r} (known: {', '.join(lists)})")
+            elif not isinstance(value, list) or not value or not all(isinstance(v, str) and v.strip() for v in value):
+                problems.append(f"{where}.{name}.{key} must be a non-empty list of phrases")
+    return problems
+
+
+def merge_bank(path: str | Path, base: dict | None = None) -> dict:
+    """The default bank with a user's phrase bank file's ``contents`` and ``styles`` added (same format as
+    configs/data_captions.json: content -> {present, ing}, style -> {adj, adv_pre, adv_post, nouns}).
+    Raises CaptionError listing every problem."""
+    base = base or load_bank()
+    try:
+        extra = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise CaptionError(f"phrase bank {path}: {exc}") from None
+    if not isinstance(extra, dict) or not set(extra) & {"contents", "styles"}:
+        raise CaptionError(f'phrase bank {path}: expected {{"contents": {{...}}, "styles": {{...}}}}')
+    unknown = sorted(set(extra) - {"contents", "styles", "description"})
+    problems = [f"unknown field {k!r}" for k in unknown]
+    problems += _check_entries("contents", extra.get("contents", {}), ("present", "ing"), ("present", "ing"))
+    problems += _check_entries("styles", extra.get("styles", {}), ("adj", "adv_pre", "adv_post", "nouns"), ())
+    if problems:
+        raise CaptionError(f"phrase bank {path}: " + "; ".join(problems))
+    return {**base, "contents": {**base["contents"], **extra.get("contents", {})},
+            "styles": {**base["styles"], **extra.get("styles", {})}}
 
 
 def article(word: str) -> str:
@@ -72,7 +123,8 @@ def content_phrases(content: str, bank: dict | None = None) -> dict:
     try:
         return bank["contents"][content]
     except KeyError:
-        raise KeyError(f"no phrase bank for content {content!r}; add it to {BANK_PATH}") from None
+        raise CaptionError(f"no phrase bank for content {content!r}: give the clip captions in a captions file, "
+                           f"or add the content with --phrase-bank FILE (format of {BANK_PATH.name})") from None
 
 
 def make_captions(content: str, style: str | None, n: int, rng: random.Random, bank: dict | None = None,
@@ -80,6 +132,9 @@ def make_captions(content: str, style: str | None, n: int, rng: random.Random, b
     """``n`` distinct captions (fewer only if the banks cannot make that many)."""
     bank = bank or load_bank()
     phrases = content_phrases(content, bank)
+    if style and style not in bank["styles"]:
+        raise CaptionError(f"no phrase bank for style {style!r}: give the clip captions in a captions file, "
+                           f"leave its style empty, or add the style with --phrase-bank FILE")
     style_entry = bank["styles"].get(style or "", {"neutral": True})
     neutral = style_entry.get("neutral", False)
     n_plain = n - max(1, n // 4) if neutral else max(1, round(n * plain_fraction))

@@ -5,6 +5,23 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 SPLITS = ("train", "val", "test")
+BUILD_ROW = "| build |"  # the one row that changes when the same data is rebuilt
+SHOWN_IDS = 5  # clip ids per rejection reason
+
+
+def card_matches(a: str, b: str) -> bool:
+    """Whether two cards describe the same data (they may differ in the build row only)."""
+    def strip(text: str) -> list[str]:
+        return [line for line in text.splitlines() if not line.startswith(BUILD_ROW)]
+    return strip(a) == strip(b)
+
+
+def fps_text(values) -> str:
+    """'30' for one source frame rate, '24-120' for several (rounded to 0.01 fps: 1/0.0333333 is 30)."""
+    rates = sorted({round(float(v), 2) for v in values})
+    if not rates:
+        return "?"
+    return f"{rates[0]:g}" if len(rates) == 1 else f"{rates[0]:g}-{rates[-1]:g}"
 
 
 def _table(header: list[str], rows: list[list]) -> str:
@@ -67,7 +84,7 @@ def card_markdown(index: dict) -> str:
             ["rejected clips", len(rejected)],
             ["items (clips + left-right mirrors" + (" + camera yaws" if any(c.get("yaw", 0) for c in clips) else "") + ")", len(clips)],
             [f"frames at {fps} fps (source clips)", frames],
-            ["frames in the source BVH (30 fps)", src_frames],
+            [f"frames in the source BVH ({fps_text(c['src_fps'] for c in src)} fps)", src_frames],
             ["hours of motion (source clips)", f"{hours:.2f}"],
             ["hours including mirrors", f"{2 * hours if any(c['mirror'] for c in clips) else hours:.2f}"],
             ["captions (all items) / distinct", f"{n_caps} / {unique_caps}"],
@@ -97,7 +114,15 @@ def card_markdown(index: dict) -> str:
                       "\n".join(f"- {t}" for t in mirror_example["captions"][:3])]
     parts += ["## Rejected clips"]
     if rejected:
-        parts += [_table(["clip", "reason"], [[f"`{r['id']}`", r["reason"].replace("|", "/")] for r in rejected])]
+        by_reason: dict[str, list[str]] = defaultdict(list)
+        for r in rejected:
+            by_reason[r["reason"]].append(r["id"])
+        rows = []
+        for reason, ids in sorted(by_reason.items(), key=lambda x: (-len(x[1]), x[0])):
+            shown = ", ".join(f"`{i}`" for i in ids[:SHOWN_IDS]) + (f" and {len(ids) - SHOWN_IDS} more" if len(ids) > SHOWN_IDS else "")
+            rows.append([len(ids), shown, " ".join(reason.replace("|", "/").split())])
+        parts += [f"{len(rejected)} clips, by reason (each clip: `rejected` in `clips.json`):",
+                  _table(["clips", "which", "reason"], rows)]
     else:
         parts += ["None: every BVH file in the source converted and passed the checks "
                   "(bone lengths constant in 3D, right side on image left at frame 0, upright, no NaN, "
