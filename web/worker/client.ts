@@ -52,7 +52,7 @@ export class EngineClient {
   private readonly createWorker: () => Worker;
   private readonly stallMs: number;
   /** The last load that succeeded: replayed into a restarted worker, so the next request finds its bundle. */
-  private loaded: { manifestUrl: string; threads?: number } | null = null;
+  private loaded: { manifestUrl: string; threads?: number; wasmPaths?: string } | null = null;
   private reloadId: number | null = null;
 
   constructor(options: EngineClientOptions = {}) {
@@ -117,12 +117,15 @@ export class EngineClient {
     });
   }
 
-  /** `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default. */
-  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number): Promise<{ manifest: Manifest; threads: number }> {
+  /**
+   * `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default.
+   * `wasmPaths`: where ORT's WASM files are (protocol.ts); unset, the app's own.
+   */
+  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number, wasmPaths?: string): Promise<{ manifest: Manifest; threads: number }> {
     if (typeof WebAssembly !== 'object') throw new EngineError({ kind: 'runtime', message: NO_WASM_MESSAGE });
-    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads }, onProgress as Pending['onProgress']);
+    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads, wasmPaths }, onProgress as Pending['onProgress']);
     if (msg.type !== 'loaded') throw new Error(`Unexpected reply ${msg.type}`);
-    this.loaded = { manifestUrl, threads };
+    this.loaded = { manifestUrl, threads, wasmPaths };
     return { manifest: msg.manifest, threads: msg.threads };
   }
 

@@ -32,7 +32,7 @@ async function handle(msg: WorkerRequest): Promise<void> {
   if (msg.type === 'load') {
     const most = maxThreadCount();
     const threads = Math.min(msg.threads ?? most, most);
-    const loaded = await Engine.load(msg.manifestUrl, { runtime: { wasmPaths, numThreads: threads }, onProgress: progress });
+    const loaded = await Engine.load(msg.manifestUrl, { runtime: { wasmPaths: msg.wasmPaths ?? wasmPaths, numThreads: threads }, onProgress: progress });
     engine = loaded;
     post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
     return;

@@ -6,7 +6,9 @@ import type {
 } from '../engine/api';
 
 export type WorkerRequest =
-  | { type: 'load'; id: number; manifestUrl: string; threads?: number }
+  // wasmPaths: absolute URL of the folder holding ORT's WASM files; unset, <base>ort/ on the page's origin
+  // (the widget sets it: its worker runs from a blob: URL on someone else's page).
+  | { type: 'load'; id: number; manifestUrl: string; threads?: number; wasmPaths?: string }
   | { type: 'generate'; id: number; request: GenerateRequest }
   /** Answered with `generated`, its result carrying the composition. */
   | { type: 'chain'; id: number; request: ChainRequest }
