@@ -201,6 +201,7 @@ def locality(study: Study, motions: int, span_tokens: int, rng: np.random.Genera
     groups = study.tok.get("joint_groups") or [list(range(len(JOINTS)))]
     contents = sorted(study.by_content)
     distance: dict[int, float] = {}
+    distance_all: dict[int, list[float]] = {}
     inside, spans = [], []
     parts = {name: {"edits": 0, "outside_max": 0.0, "outside_mean": [], "inside_mean": []} for name in columns}
     for i in range(motions):
@@ -216,6 +217,7 @@ def locality(study: Study, motions: int, span_tokens: int, rng: np.random.Genera
         change = joint_change(frames, edited)
         for d, v in by_distance(change, 4 * a, 4 * (a + length)).items():
             distance[d] = max(distance.get(d, 0.0), v)
+            distance_all.setdefault(d, []).append(v)
         inside.append(float(change[4 * a: 4 * (a + length)].max(1).mean()))
         spans.append([n, a, length])
         column = i % len(columns)                  # every part edited as often
@@ -237,7 +239,9 @@ def locality(study: Study, motions: int, span_tokens: int, rng: np.random.Genera
         entry["outside_mean"] = float(np.mean(entry["outside_mean"])) if entry["outside_mean"] else None
         entry["inside_mean"] = float(np.mean(entry["inside_mean"])) if entry["inside_mean"] else None
     return {"motions": motions, "span_tokens": span_tokens,
-            "max_change_by_distance": ordered, "reach_frames": int(reach), "last_frame_changed_1px": int(under_px),
+            "max_change_by_distance": ordered,
+            "mean_change_by_distance": [float(np.mean(distance_all[d])) for d in sorted(distance_all)],
+            "reach_frames": int(reach), "last_frame_changed_1px": int(under_px),
             "span_inside_mean_change": float(np.mean(inside)), "spans": spans,
             "parts": {name: {**entry, "joints": [JOINTS[j] for j in sorted(groups[c])]}
                       for c, (name, entry) in enumerate(parts.items())}}
@@ -285,6 +289,7 @@ def chains(study: Study, count: int, rng: np.random.Generator, real_reference: n
         interior.append(sliding_window_stats(motion.frames, width, starts))
     p95 = np.percentile(real_reference, 95, axis=0)
     interior = np.concatenate(interior) if interior else np.zeros((0, 2))
+    own95 = np.percentile(interior, 95, axis=0) if len(interior) else np.full(2, np.nan)
     seams = {"seams": len(rows["chained"]), "window_frames": 2 * SEAM_HALF_WINDOW,
              "real_windows": int(len(real_reference)),
              "real_p95": {"speed": float(p95[0]), "acceleration": float(p95[1])},
@@ -301,7 +306,8 @@ def chains(study: Study, count: int, rng: np.random.Generator, real_reference: n
             "acceleration_median": float(np.median(v[:, 1])), "acceleration_max": float(v[:, 1].max()),
             "speed_within_real_p95": float((v[:, 0] <= p95[0]).mean()),
             "acceleration_within_real_p95": float((v[:, 1] <= p95[1]).mean()),
-            "both_within_real_p95": float(((v[:, 0] <= p95[0]) & (v[:, 1] <= p95[1])).mean())}
+            "both_within_real_p95": float(((v[:, 0] <= p95[0]) & (v[:, 1] <= p95[1])).mean()),
+            "both_within_generated_interior_p95": float(((v[:, 0] <= own95[0]) & (v[:, 1] <= own95[1])).mean())}
     chained_ranks = study.classifier.motions(chained_motions, labels)
     single_ranks = study.classifier.motions(single_motions, labels)
     content = {"chains": count, "segments": len(labels), "segments_per_chain": sorted(set(segment_counts)),
@@ -378,9 +384,13 @@ def composition(study: Study, count: int, rng: np.random.Generator, neutral: np.
 def run(bundle_dir: Path, data: Path, evaluator, *, locality_motions: int = 48, chain_count: int = 60,
         compositions: int = 72, span_tokens: int = 4, seed: int = 17, generator: str | None = None,
         log=print) -> dict:
+    import datetime
+
+    import onnxruntime as ort
+
     from ..api import Bundle
     from ..version import code_version
-    import datetime
+    from .generation import cpu_name
 
     started = time.perf_counter()
     bundle = Bundle(bundle_dir)
@@ -410,6 +420,7 @@ def run(bundle_dir: Path, data: Path, evaluator, *, locality_motions: int = 48, 
         "definitions": DEFINITIONS,
         "locality": loc, "seams": chained["seams"], "chained_content": chained["content"], "composition": comp,
         "run": {"generations": study.generations, "wall_seconds": time.perf_counter() - started,
+                "onnxruntime": ort.__version__, "ort_threads": 1, "cpu": cpu_name(),
                 "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                 "code_version": code_version()},
     }
@@ -441,7 +452,8 @@ def editing_markdown(document: dict, source: str) -> str:
              f"units ({loc['span_inside_mean_change'] * px:.1f} px).", "",
              "| frames from the span | " + " | ".join(str(d) for d in range(1, shown + 1)) + " |",
              "|---|" + "---|" * shown,
-             "| max change (px) | " + " | ".join(f"{v * px:.2f}" for v in loc["max_change_by_distance"][:shown]) + " |", "",
+             "| max change (px) | " + " | ".join(f"{v * px:.2f}" for v in loc["max_change_by_distance"][:shown]) + " |",
+             "| mean over edits (px) | " + " | ".join(f"{v * px:.2f}" for v in loc["mean_change_by_distance"][:shown]) + " |", "",
              "| part edited (all steps) | edits | joints of the part | mean change of its joints (px) | other joints: max change (px) | other joints: mean change (px) |",
              "|---|---|---|---|---|---|"]
     for name, p in loc["parts"].items():
@@ -455,14 +467,14 @@ def editing_markdown(document: dict, source: str) -> str:
               f"(medians {_f(seams['real_median']['speed'], 4)} / {_f(seams['real_median']['acceleration'], 4)}); "
               f"the chained motions' own windows away from seams ({seams['generated_interior_p95']['windows']}): "
               f"{_f(seams['generated_interior_p95']['speed'], 4)} / {_f(seams['generated_interior_p95']['acceleration'], 4)}.", "",
-              "| join | speed median | speed max | acceleration median | acceleration max | speed within real p95 | acceleration within | both within |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| join | speed median | speed max | acceleration median | acceleration max | speed within real p95 | acceleration within | both within | both within the chains' own p95 |",
+              "|---|---|---|---|---|---|---|---|---|"]
     names = {"chained": "chain (contract: seam in-betweening, one decode)", "no_inbetween": "same tokens, no in-betweening (one decode)",
              "naive": "naive cut-and-concatenate (decoded separately)", "naive_root_aligned": "naive, each segment moved to start where the last ended"}
     for key, v in seams["variants"].items():
         lines.append(f"| {names[key]} | {v['speed_median']:.4f} | {v['speed_max']:.4f} | {v['acceleration_median']:.4f} | "
                      f"{v['acceleration_max']:.4f} | {v['speed_within_real_p95']:.2f} | {v['acceleration_within_real_p95']:.2f} | "
-                     f"{v['both_within_real_p95']:.2f} |")
+                     f"{v['both_within_real_p95']:.2f} | {v['both_within_generated_interior_p95']:.2f} |")
     gap = content["top3_relative_gap"]
     lines += ["", f"### Chained content ({content['chains']} chains, {content['segments']} segments of "
                   f"{' and '.join(map(str, content['segments_per_chain']))})", "",
