@@ -4,7 +4,7 @@ import { readFileSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import { makeMotion } from '../../web/app/motion';
 import { parseMotionFile } from '../../web/app/motionFile';
-import { chainProvenance } from '../../web/app/provenance';
+import { chainProvenance, withEdits } from '../../web/app/provenance';
 import { parseManifest } from '../../web/contracts/manifest';
 import { motionDocument } from '../../web/export/motionJson';
 import { chainRequest, draftsFromPrompt, draftsProblem, move, timelineRows, withPartText } from '../../web/app/chain';
@@ -108,5 +108,22 @@ describe('chain provenance in the motion file', () => {
     const broken = JSON.parse(text);
     broken.provenance.chain.segments[0].extra = 1;
     expect(() => parseMotionFile(JSON.stringify(broken), 20)).toThrow(/unknown field "extra"/);
+  });
+});
+
+describe('edit provenance in the motion file', () => {
+  it('records the edits in order, validates against motion.schema.json and reads back; no edits leave it as it was', () => {
+    const base = { source: 'imported' as const, created: '2026-12-16T17:00:00.000Z', imported_from: 'sway.json (clip JSON)' };
+    expect(withEdits(base, [])).toBe(base);
+    const provenance = withEdits(base, [
+      { kind: 'encode', tokenizer: 'joint2d', token_count: 10 },
+      { kind: 'resample', prompt: 'raise the left arm', seed: 3, start_step: 2, end_step: 6, parts: ['left arm'], token_count: 10 },
+      { kind: 'continue', prompt: 'raise the left arm', seed: 3, start_step: 10, end_step: 15, token_count: 15 },
+    ]);
+    const text = JSON.stringify(motionDocument(makeMotion(new Float32Array(4 * 36), 20), { provenance }));
+    expect(parseMotionFile(text, 20).provenance).toEqual(provenance);
+    const broken = JSON.parse(text);
+    broken.provenance.edits[0].kind = 'paint';
+    expect(() => parseMotionFile(JSON.stringify(broken), 20)).toThrow(/Not a valid MotionScribe motion file/);
   });
 });

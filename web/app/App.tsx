@@ -11,12 +11,12 @@ import { clipMotion, loadClips, type Clip } from './clips';
 import { describeError } from './errors';
 import { ExportPanel } from './ExportPanel';
 import { PRESETS, type Framing } from '../export/framing';
-import type { Provenance } from '../export/motionJson';
+import type { EditProvenance, Provenance } from '../export/motionJson';
 import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
 import { KeypointExports } from './KeypointExports';
 import { makeMotion, motionDigest, type Motion } from './motion';
 import { readMotionFiles, takeChosenFiles } from './motionFile';
-import { chainPrompt, chainProvenance, generationProvenance } from './provenance';
+import { chainPrompt, chainProvenance, generationProvenance, withEdits } from './provenance';
 import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
@@ -43,6 +43,8 @@ interface Generated {
   edit?: EditSource;
   /** The edit panel's key: a new one (a new generation or a restore) starts a new undo history. */
   editKey?: number;
+  /** The edits on screen (the edit panel's undo position), recorded in the exported provenance. */
+  edits?: EditProvenance[];
 }
 
 let editKeys = 0;
@@ -181,7 +183,7 @@ export function App() {
     window.history.replaceState(null, '', entry.shareUrl);
     setGenerated({
       motion: entry.motion, summary: entry.summary, name: `motionscribe-${entry.seed}`, provenance: entry.provenance,
-      shareUrl: entry.shareUrl, historyId: entry.id, generatorTitle: entry.generatorTitle, edit: entry.edit, editKey: ++editKeys,
+      shareUrl: entry.provenance.chain ? undefined : entry.shareUrl, historyId: entry.id, generatorTitle: entry.generatorTitle, edit: entry.edit, editKey: ++editKeys,
     });
     setStatus({ kind: 'idle', message: `Restored "${entry.prompt}" (${entry.generatorTitle}, seed ${entry.seed}).` });
   }
@@ -265,8 +267,8 @@ export function App() {
           {generated && manifest && (
             <EditPanel key={generated.editKey ?? 0} source={generated.edit ?? null} client={client} manifest={manifest}
               imported={generated.edit ? undefined : { motion: generated.motion, prompt: generated.provenance.prompt }}
-              onResult={(result, message) => {
-                setGenerated((g) => g && { ...g, motion: makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis) });
+              onResult={(result, message, edits) => {
+                setGenerated((g) => g && { ...g, motion: makeMotion(result.frames, result.fps, manifest.motion.normalisation.y_axis), edits });
                 setStatus({ kind: 'idle', message });
               }}
               onError={(message) => setStatus({ kind: 'error', message })} />
@@ -279,7 +281,7 @@ export function App() {
       {generated && (
         <ExportPanel motion={generated.motion} name={generated.name} extraExports={(framing, stem) => (
           <KeypointExports motion={generated.motion} framing={framing} name={generated.name} stem={stem} onFraming={setExportFraming}
-            provenance={generated.provenance} units={generated.units ?? bundleUnits} caption={generated.provenance.prompt} />
+            provenance={withEdits(generated.provenance, generated.edits)} units={generated.units ?? bundleUnits} caption={generated.provenance.prompt} />
         )} />
       )}
       <HistoryPanel entries={history} current={generated?.historyId ?? null} onRestore={restore} />

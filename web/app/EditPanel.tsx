@@ -6,6 +6,7 @@ import { useState } from 'react';
 import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { VALUES_PER_FRAME } from '../contracts/skeleton';
 import type { GenerateRequest, GenerateResult } from '../engine/api';
+import type { EditProvenance } from '../export/motionJson';
 import { resolveSampling } from '../engine/samplingSettings';
 import type { EngineClient } from '../worker/client';
 import { CompositionTimeline } from './CompositionTimeline';
@@ -18,7 +19,11 @@ import type { Motion } from './motion';
 /** What an edit starts from: a generator's result and the request that made it. */
 export interface EditSource { result: GenerateResult; request: GenerateRequest }
 
-interface EditState extends EditSource { changed: { first: number; last: number } | null }
+interface EditState extends EditSource {
+  changed: { first: number; last: number } | null;
+  /** How this state was made from the one before (none for the generation itself). */
+  edit?: EditProvenance;
+}
 
 interface Props {
   /** The motion on screen when it was generated (null: imported, or nothing). Give the panel a new key per source. */
@@ -27,13 +32,18 @@ interface Props {
   imported?: { motion: Motion; prompt?: string };
   client: EngineClient | null;
   manifest: Manifest | null;
-  /** Shows an edit's (or an undo's) result in the player. */
-  onResult: (result: GenerateResult, message: string) => void;
+  /** Shows an edit's (or an undo's) result in the player, with the edits that led to it. */
+  onResult: (result: GenerateResult, message: string, edits: EditProvenance[]) => void;
   onError: (message: string) => void;
 }
 
 export const EDIT_UNAVAILABLE = 'Span and part editing need a motion made by the masked generator.';
 const NO_MOTION = 'Generate a motion, or open one, to edit it.';
+
+/** The edits from the stack's start to its current state. */
+function editsOf(stack: EditStack<EditState>): EditProvenance[] {
+  return stack.states.slice(0, stack.index + 1).flatMap((s) => (s.edit ? [s.edit] : []));
+}
 
 function tooLong(spec: GeneratorSpec, steps: number, fps: number, downsample: number): string | null {
   if (steps <= spec.max_tokens) return null;
@@ -86,10 +96,11 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
         text, generator: encoder.id, seconds: r.frameCount / r.fps, seed: 0,
         temperature: defaults.temperature, topK: defaults.topK, topP: defaults.topP, guidance: defaults.guidance, steps: defaults.steps,
       };
-      setStack(newStack({ result, request, changed: null }));
+      const encoded = newStack<EditState>({ result, request, changed: null, edit: { kind: 'encode', tokenizer: r.tokenizer, token_count: steps } });
+      setStack(encoded);
       setEnd(steps);
       onResult(result, `Encoded the opened motion as ${steps} steps of ${r.tokenizer} tokens (MPJPE ${r.mpjpe.toFixed(4)} units`
-        + `${r.droppedFrames ? `, last ${r.droppedFrames} frames left out` : ''}); the player shows the decoded motion, which edits start from.`);
+        + `${r.droppedFrames ? `, last ${r.droppedFrames} frames left out` : ''}); the player shows the decoded motion, which edits start from.`, editsOf(encoded));
     } catch (err) {
       onError(describeError(err, 'reconstruct'));
     } finally {
@@ -118,8 +129,9 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   const fromProblem = lo < 1 ? 'Move "From step" past 0 to keep some tokens.' : lo >= timeSteps ? 'Move "From step" before the end.' : lengthProblem;
   const spanProblem = !masked ? EDIT_UNAVAILABLE : lengthProblem ?? (empty ? 'Select at least one step.' : null);
 
-  async function run(next: GenerateRequest, describe: (changed: ReturnType<typeof changedFrames>) => string) {
-    if (!client) return;
+  async function run(next: GenerateRequest, edit: Omit<EditProvenance, 'token_count' | 'prompt' | 'seed'>,
+    describe: (changed: ReturnType<typeof changedFrames>) => string) {
+    if (!client || !stack) return;
     setBusy(true);
     try {
       const made = await client.generate(next);
@@ -127,8 +139,9 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
       const kept = result.composition && { ...made, composition: result.composition };
       const shown = kept ?? made;
       const changed = changedFrames(result.frames, shown.frames, VALUES_PER_FRAME);
-      setStack((s) => (s ? push(s, { result: shown, request: next, changed }) : s));
-      onResult(shown, describe(changed));
+      const pushed = push(stack, { result: shown, request: next, changed, edit: { ...edit, prompt: text, seed, token_count: shown.tokens.length / C } });
+      setStack(pushed);
+      onResult(shown, describe(changed), editsOf(pushed));
     } catch (err) {
       onError(describeError(err, 'generate'));
     } finally {
@@ -140,6 +153,7 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
 
   function resampleSpan() {
     void run({ ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: mask } },
+      { kind: 'resample', start_step: lo, end_step: hi, parts: columns.length ? columns.map((c) => names[c]) : [...names] },
       (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
   }
 
@@ -148,19 +162,19 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
       ? { ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: editableMask(timeSteps, C, { start: lo, end: timeSteps, columns: [] }) } }
       // Autoregressive: the first lo codes written as they are, the rest drawn; a fixed length stays that length.
       : { ...base, prefix: result.tokens.slice(0, lo), tokenCount: request.seconds === 'auto' && request.tokenCount === undefined ? undefined : timeSteps };
-    void run(next, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
+    void run(next, { kind: 'resample_from', start_step: lo }, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
   }
 
   function continueMotion() {
     const next: GenerateRequest = masked
       ? { ...base, tokenCount: timeSteps + extra, inpaint: extendedMap(result.tokens, C, extra) }
       : { ...base, prefix: result.tokens.slice(), tokenCount: timeSteps + extra };
-    void run(next, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
+    void run(next, { kind: 'continue', start_step: timeSteps, end_step: timeSteps + extra }, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
   }
 
   function move(next: EditStack<EditState>, verb: string) {
     setStack(next);
-    onResult(current(next).result, `${verb}: edit ${next.index} of ${next.states.length - 1}.`);
+    onResult(current(next).result, `${verb}: edit ${next.index} of ${next.states.length - 1}.`, editsOf(next));
   }
 
   const changed = state.changed;

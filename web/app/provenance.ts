@@ -1,9 +1,14 @@
 // What made a generated motion, as the motion file records it (contracts/motion.schema.json, provenance).
 import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import type { ChainRequest, GenerateRequest, GenerateResult } from '../engine/api';
-import type { Provenance } from '../export/motionJson';
+import type { EditProvenance, Provenance } from '../export/motionJson';
 
 export const APP_NAME = 'MotionScribe 0.1.0';
+
+/** A motion's provenance with the edits made since (none: as it was). */
+export function withEdits(provenance: Provenance, edits: readonly EditProvenance[] | undefined): Provenance {
+  return edits && edits.length ? { ...provenance, edits: [...edits] } : provenance;
+}
 
 /** A chain's segments as one prompt ("walk while waving, then bow"), for captions and provenance. */
 export function chainPrompt(request: ChainRequest): string {

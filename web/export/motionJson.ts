@@ -19,6 +19,21 @@ export interface Provenance {
   bundle?: { id: string; title: string; code_version?: string; created?: string };
   /** A chained or composed generation: each segment's prompts, duration, seeds and frames, and the seams. */
   chain?: ChainProvenance;
+  /** Edits made after the generation (or the import), in order: what the motion's tokens went through. */
+  edits?: EditProvenance[];
+}
+
+export interface EditProvenance {
+  /** encode: an imported motion as tokens; resample: a span x parts; resample_from: all steps from start_step; continue: new steps at the end. */
+  kind: 'encode' | 'resample' | 'resample_from' | 'continue';
+  /** Time steps of the token map after the edit. */
+  token_count: number;
+  tokenizer?: string;
+  prompt?: string;
+  seed?: number;
+  start_step?: number;
+  end_step?: number;
+  parts?: string[];
 }
 
 export interface ChainProvenance {
