@@ -4,6 +4,7 @@
 //   "frames" array (then the bundle's frame rate is assumed); every joint a finite number;
 // - keypoint files in canvas pixels (web/import/keypoints.ts): a set of OpenPose or ControlNet per-frame JSON
 //   files, a ComfyUI POSE_KEYPOINT list, or a zip of any of these; mapped to motion units by PIXEL_UNITS_RULE.
+// - a BVH file (web/import/bvh.ts): converted to motion units as the dataset pipeline converts a clip.
 // Coordinates are motion units as the bundle's manifest says (origin mid-hip, unit body height, x right,
 // y down), joints in COCO-18 order (contracts/coco18.json).
 import Ajv, { type ErrorObject } from 'ajv';
@@ -11,6 +12,7 @@ import { unzipSync } from 'fflate';
 import schema from '../../contracts/motion.schema.json';
 import { JOINT_COUNT, JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
 import { MOTION_FORMAT, type MotionDocument, type Provenance } from '../export/motionJson';
+import { BVH_UNITS_RULE, BvhError, bvhToMotion } from '../import/bvh';
 import {
   KeypointFileError, PIXEL_UNITS_RULE, frameFormat, isComfyUiList, motionUnitsFromPixels, posesFromComfyUi, posesFromFrames,
   type PixelPoses,
@@ -233,6 +235,7 @@ export async function readMotionFiles(files: (Blob & { name: string })[], defaul
   if (size > MAX_FILE_BYTES) {
     throw new MotionFileError(`The files are ${(size / 1048576).toFixed(1)} MB; at most ${MAX_FILE_BYTES / 1048576} MB are accepted`);
   }
+  if (files.some((f) => f.name.toLowerCase().endsWith('.bvh'))) return readBvhFile(files, defaultFps);
   let entries: Entry[] = [];
   for (const f of files) {
     if (f.name.toLowerCase().endsWith('.zip')) entries.push(...unzipEntries(f.name, new Uint8Array(await f.arrayBuffer())));
@@ -250,6 +253,21 @@ export async function readMotionFiles(files: (Blob & { name: string })[], defaul
     return playable(fromPixels(posesFromFrames(frames), keypointFps, ` (${frames.length} files)`));
   } catch (err) {
     if (err instanceof KeypointFileError) throw new MotionFileError(err.message);
+    throw err;
+  }
+}
+
+/** A BVH file (web/import/bvh.ts) as motion units at the bundle's rate, converted as the dataset pipeline does. */
+async function readBvhFile(files: (Blob & { name: string })[], fps: number): Promise<MotionFile> {
+  if (files.length > 1) throw new MotionFileError('Open one BVH file at a time (each is one clip)');
+  try {
+    const m = bvhToMotion(await files[0].text(), { fps, maxFrames: MAX_FILE_FRAMES });
+    return playable({
+      motion: makeMotion(m.frames, m.fps, 'down'), format: `BVH (${m.rig} rig, ${m.sourceFrames} frames at ${Number(m.sourceFps.toFixed(2))} fps)`,
+      units: BVH_UNITS_RULE,
+    });
+  } catch (err) {
+    if (err instanceof BvhError) throw new MotionFileError(`${files[0].name}: ${err.message}`);
     throw err;
   }
 }
