@@ -13,6 +13,12 @@ async function tokens(page: Page): Promise<number[]> {
   return (attr ?? '').split(',').map(Number);
 }
 
+/** The motion JSON the export panel downloads, parsed. */
+async function motionJson(page: Page) {
+  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
+  return JSON.parse(readFileSync((await file.path())!, 'utf8'));
+}
+
 async function ready(page: Page) {
   await page.goto('/?models=fixtures');
   await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
@@ -64,6 +70,13 @@ test('a chained prompt shows its segments, editable, and generates them with sea
   await expect(timeline.getByTestId('timeline-seam')).toHaveCount(2);
   expect(await tokens(page)).toHaveLength(25 * C);
   await expect(page.getByTestId('generated-player')).toContainText('100');
+
+  // The motion file says how it was made: the joined prompt, every segment with its seed and frames, the seams.
+  const provenance = (await motionJson(page)).provenance;
+  expect(provenance.prompt).toBe('walk forward, then wave with the right hand, then bow');
+  expect(provenance.chain.segments.map((s: { prompt: string; seed: number; start_frame: number; end_frame: number }) =>
+    [s.prompt, s.seed, s.start_frame, s.end_frame])).toEqual([['walk forward', 11, 0, 40], ['wave with the right hand', 13, 40, 80], ['bow', 15, 80, 100]]);
+  expect(provenance.chain.seams.map((s: { seed: number }) => s.seed)).toEqual([17, 18]);
 });
 
 test('"walk while waving the right hand" makes a base row and a part row; the base keeps its other columns', async ({ page }) => {
@@ -136,6 +149,10 @@ test('the AR generator continues keeping every token and resamples from a step; 
   await panel.getByRole('button', { name: 'Undo' }).click();
   await expect(panel).toHaveAttribute('data-edit-index', '1');
   expect(await tokens(page)).toEqual(continued);
+  // The exported provenance lists the edits up to the undo position.
+  expect((await motionJson(page)).provenance.edits).toEqual([
+    { kind: 'continue', start_step: 10, end_step: 15, prompt: 'walk forward, then bow', seed: 4, token_count: 15 },
+  ]);
 
   // Masked: the same controls are on, and continuing inpaints a new tail after the kept map.
   await form(page, 'masked_joint2d', 2, 3);
