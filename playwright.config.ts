@@ -24,10 +24,23 @@ export default defineConfig({
         '--disable-component-update', '--disable-sync'],
     },
   },
-  webServer: {
-    command: `npx vite build --mode e2e --outDir ${OUT_DIR} && npx vite preview --mode e2e --outDir ${OUT_DIR} --host 127.0.0.1 --strictPort --port ${PORT}`,
-    url: `http://127.0.0.1:${PORT}/`,
-    timeout: 240_000,
-    reuseExistingServer: false,
-  },
+  webServer: [
+    {
+      // The app, with the widget's library build beside it (OUT_DIR/widget, docs/widget.md).
+      command: `npx vite build --mode e2e --outDir ${OUT_DIR} && npx vite build -c vite.widget.config.ts --mode e2e --outDir ${OUT_DIR}/widget`
+        // --bypass-lock: Vite locks one preview per root, config and mode, but each run serves its own OUT_DIR and port.
+        + ` && npx vite preview --mode e2e --outDir ${OUT_DIR} --host 127.0.0.1 --strictPort --port ${PORT} --bypass-lock`,
+      url: `http://127.0.0.1:${PORT}/`,
+      timeout: 240_000,
+      reuseExistingServer: false,
+    },
+    {
+      // A third-party site on the next port (another origin, no COOP/COEP) embedding the widget (e2e/widget.spec.ts).
+      command: 'node e2e/third-party/server.mjs',
+      env: { THIRD_PARTY_PORT: String(PORT + 1), APP_ORIGIN: `http://127.0.0.1:${PORT}` },
+      url: `http://127.0.0.1:${PORT + 1}/health`,
+      timeout: 30_000,
+      reuseExistingServer: false,
+    },
+  ],
 });
