@@ -63,6 +63,8 @@ def bvh_text(draw) -> str:
     return "\n".join(lines) + "\n"
 
 
+NASTY_NUMBERS = ["nan", "inf", "-inf", "1e999", "1e308", "-1e308", "1.7e308", "1e300", "1e200", "1e-320", "0", "-0", "0.0",
+                 "1e9", "123456789012345678901234567890", "3", "-2", "0.000001", "7", "1"]
 NASTY_TOKENS = ["nan", "NaN", "inf", "-inf", "Infinity", "1e999", "-1e400", "1e308", "1e300", "9" * 400, "abc", "", "{", "}",
                 "ROOT", "JOINT", "End", "Site", "OFFSET", "CHANNELS", "MOTION", "Frames:", "Frame", "Time:", "0", "-1", "-3",
                 "1000000000", "3.5", "0x10", "Xrotation", "Wrotation", "Xposition", "1e-320", "+", "-", "."]
@@ -71,11 +73,17 @@ NASTY_TOKENS = ["nan", "NaN", "inf", "-inf", "Infinity", "1e999", "-1e400", "1e3
 @st.composite
 def broken_bvh(draw) -> str:
     text = draw(bvh_text())
-    how = draw(st.sampled_from(["swap", "swap", "swap", "delete", "repeat", "truncate", "random"]))
+    how = draw(st.sampled_from(["swap", "swap", "swap", "renumber", "renumber", "delete", "repeat", "truncate", "random"]))
     if how == "truncate":
         return text[: draw(st.integers(0, len(text)))]
     if how == "random":
         return draw(st.text(max_size=300))
+    if how == "renumber":  # the structure kept, only numbers changed: the files the reader most often opens
+        tokens = text.replace("\n", " \n ").split(" ")
+        numeric = [k for k, tok in enumerate(tokens) if tok.lstrip("-").replace(".", "", 1).isdigit()]
+        for _ in range(draw(st.integers(1, 6))):
+            tokens[draw(st.sampled_from(numeric))] = draw(st.sampled_from(NASTY_NUMBERS) | st.floats(allow_nan=True).map(repr))
+        return " ".join(tokens)
     tokens = text.split(" ") if draw(st.booleans()) else text.replace("\n", " \n ").split(" ")
     for _ in range(draw(st.integers(1, 4))):
         at = draw(st.integers(0, len(tokens) - 1))

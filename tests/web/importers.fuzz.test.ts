@@ -112,10 +112,24 @@ function mutate(base: Json, edits: Edit[]): Json {
 }
 
 const mutated = (base: Json) => fc.array(edit, { minLength: 1, maxLength: 4 }).map((edits) => toText(mutate(base, edits)));
+/** Only numbers changed, the structure kept: the inputs an importer most often opens, so its output checks matter. */
+const renumbered = (base: Json) => fc.array(fc.record({ at: fc.nat(), value: nastyNumber }), { minLength: 1, maxLength: 6 })
+  .map((edits) => {
+    const doc = structuredClone(base);
+    const leaves = paths(doc).filter((p) => p.length > 0 && typeof p.reduce<unknown>((n, k) => (n as Record<string | number, unknown>)[k], doc) === 'number');
+    for (const e of edits) {
+      const where = leaves[e.at % leaves.length];
+      let parent = doc as Record<string | number, unknown>;
+      for (const k of where.slice(0, -1)) parent = parent[k] as Record<string | number, unknown>;
+      parent[where.at(-1)!] = e.value;
+    }
+    return toText(doc);
+  });
 const truncated = (base: Json) => fc.nat().map((n) => { const t = toText(base); return t.slice(0, n % t.length); });
 /** A format's text in every way it breaks: mutated, cut short, or any JSON at all. */
 const brokenText = (base: Json) => fc.oneof(
   { weight: 6, arbitrary: mutated(base) },
+  { weight: 4, arbitrary: renumbered(base) },
   { weight: 2, arbitrary: truncated(base) },
   { weight: 1, arbitrary: fc.json({ maxDepth: 4 }) },
   { weight: 1, arbitrary: fc.string({ maxLength: 200 }) },

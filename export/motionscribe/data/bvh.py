@@ -20,6 +20,9 @@ import numpy as np
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 # Seconds per frame a BVH may give: 10 kHz down to one frame a minute (capture runs at 30-240 fps).
 MIN_FRAME_TIME, MAX_FRAME_TIME = 1e-4, 60.0
+# Largest offset or channel value read: 10,000 km in centimetres, far past any capture; forward kinematics sums
+# these along a chain, and values near the float64 limit overflow there.
+MAX_MAGNITUDE = 1e9
 
 
 class BvhError(ValueError):
@@ -86,6 +89,8 @@ def _number(token: str, what: str) -> float:
         raise BvhError(f"{what}: {_short(token)} is not a number") from None
     if not np.isfinite(value):
         raise BvhError(f"{what}: {_short(token)} is not a finite number")
+    if abs(value) > MAX_MAGNITUDE:
+        raise BvhError(f"{what}: {_short(token)} is beyond ±{MAX_MAGNITUDE:g}")
     return value
 
 
@@ -175,6 +180,9 @@ def parse_bvh(text: str) -> Bvh:
     if not np.isfinite(values).all():
         bad = int(np.flatnonzero(~np.isfinite(values))[0])
         raise BvhError(f"MOTION value {bad} (frame {bad // max(n_chan, 1)}) is {_short(tokens[bad])}, not a finite number")
+    if (np.abs(values) > MAX_MAGNITUDE).any():
+        bad = int(np.flatnonzero(np.abs(values) > MAX_MAGNITUDE)[0])
+        raise BvhError(f"MOTION value {bad} (frame {bad // max(n_chan, 1)}) is {_short(tokens[bad])}, beyond ±{MAX_MAGNITUDE:g}")
     if values.size < n_frames * n_chan:
         raise BvhError(f"MOTION has {values.size} values, expected {n_frames} x {n_chan}")
     motion = values[: n_frames * n_chan].reshape(n_frames, n_chan)
