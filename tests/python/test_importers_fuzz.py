@@ -82,7 +82,8 @@ def broken_bvh(draw) -> str:
         tokens = text.replace("\n", " \n ").split(" ")
         numeric = [k for k, tok in enumerate(tokens) if tok.lstrip("-").replace(".", "", 1).isdigit()]
         for _ in range(draw(st.integers(1, 6))):
-            tokens[draw(st.sampled_from(numeric))] = draw(st.sampled_from(NASTY_NUMBERS) | st.floats(allow_nan=True).map(repr))
+            tokens[draw(st.sampled_from(numeric))] = draw(st.sampled_from(NASTY_NUMBERS) | st.floats(allow_nan=True).map(repr)
+                                                          | st.floats(-1e4, 1e4).map(repr))
         return " ".join(tokens)
     tokens = text.split(" ") if draw(st.booleans()) else text.replace("\n", " \n ").split(" ")
     for _ in range(draw(st.integers(1, 4))):

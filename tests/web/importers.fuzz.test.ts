@@ -113,7 +113,9 @@ function mutate(base: Json, edits: Edit[]): Json {
 
 const mutated = (base: Json) => fc.array(edit, { minLength: 1, maxLength: 4 }).map((edits) => toText(mutate(base, edits)));
 /** Only numbers changed, the structure kept: the inputs an importer most often opens, so its output checks matter. */
-const renumbered = (base: Json) => fc.array(fc.record({ at: fc.nat(), value: nastyNumber }), { minLength: 1, maxLength: 6 })
+const plausible = fc.double({ min: -1e4, max: 1e4, noNaN: true });
+const renumbered = (base: Json) => fc.array(fc.record({ at: fc.nat(), value: fc.oneof({ weight: 2, arbitrary: plausible }, nastyNumber) }),
+  { minLength: 1, maxLength: 6 })
   .map((edits) => {
     const doc = structuredClone(base);
     const leaves = paths(doc).filter((p) => p.length > 0 && typeof p.reduce<unknown>((n, k) => (n as Record<string | number, unknown>)[k], doc) === 'number');
