@@ -233,3 +233,21 @@ test('on a cross-origin isolated page (the app\'s demo page) the engine runs on 
   await expectDrawn(first.locator('canvas'));
   expect(consoleLines.filter((l) => l.includes('not cross-origin isolated'))).toEqual([]);
 });
+
+test('what goes wrong is shown in the element and sent as an error event with a type, never a blank box', async ({ page, baseURL }) => {
+  const { site } = origins(baseURL);
+  await page.goto(`${site}/errors.html`);
+  const errorOf = (id: string) => page.locator(`#${id} [part="error"]`);
+  await expect(errorOf('no-bundle')).toContainText('There is no model bundle "no-such-bundle" in models/index.json (available: "fixtures", "bandai")');
+  await expect(errorOf('bad-seed')).toHaveText('seed must be a whole number, got "1.5"');
+  await expect(errorOf('no-generator')).toContainText('This model bundle has no generator "diffusion"');
+  // An empty prompt, asked for through the API: the promise rejects and the element says why.
+  const rejected = await page.locator('#idle').evaluate((el: HTMLElementTagNameMap['motion-scribe']) => el.generate({ prompt: '  ' }).then(() => null, (e: Error) => e.message));
+  expect(rejected).toBe('Type a description of the motion first.');
+  await expect(errorOf('idle')).toHaveText('Type a description of the motion first.');
+
+  const log = await logOf(page);
+  const typeOf = (id: string) => log.find((e) => e.from === id)?.detail.type;
+  expect([typeOf('no-bundle'), typeOf('bad-seed'), typeOf('no-generator'), typeOf('idle')]).toEqual(['manifest', 'attribute', 'request', 'text']);
+  for (const id of ['no-bundle', 'bad-seed', 'no-generator', 'idle']) await expect(errorOf(id)).toBeVisible();
+});

@@ -1,6 +1,7 @@
 // <motion-scribe>: text -> a generated COCO-18 motion, drawn and played in a Shadow DOM, on any page.
 import type { GeneratorSpec, Manifest } from '../contracts/manifest';
-import type { GenerateProgress, GenerateRequest, GenerateResult, LoadProgress } from '../engine/api';
+import { GenerateRequestError, type GenerateProgress, type GenerateRequest, type GenerateResult, type LoadProgress } from '../engine/api';
+import { BundleChoiceError } from '../app/bundles';
 import { describeError } from '../app/errors';
 import { backingSize } from '../app/fit';
 import { makeMotion, type Motion } from '../app/motion';
@@ -43,6 +44,8 @@ interface Shown {
 
 function errorType(err: unknown): string {
   if (err instanceof EngineError) return err.detail.kind;
+  if (err instanceof BundleChoiceError) return 'manifest';
+  if (err instanceof GenerateRequestError) return 'request';
   if (err instanceof AttributeError) return 'attribute';
   return 'runtime';
 }
@@ -189,12 +192,13 @@ export class MotionScribeElement extends HTMLElement {
       this.clearError();
       const result = await engine.client.generate(request, (p) => this.progress('generate', p));
       const motion: WidgetMotion = { ...result, prompt: request.text, seconds: request.seconds };
+      // A later generate() supersedes this one: its motion is still returned, but neither shown nor announced.
       if (id === this.generation) {
         const spec = chooseGenerator(engine.manifest.generators, request.generator!);
         this.show({ motion: makeMotion(result.frames, result.fps, engine.manifest.motion.normalisation.y_axis), result: motion, request, spec, manifest: engine.manifest });
+        this.emit('generated', { prompt: motion.prompt, seed: motion.seed, generator: motion.generator, seconds: motion.seconds,
+          frameCount: motion.frameCount, fps: motion.fps, timings: motion.timings });
       }
-      this.emit('generated', { prompt: motion.prompt, seed: motion.seed, generator: motion.generator, seconds: motion.seconds,
-        frameCount: motion.frameCount, fps: motion.fps, timings: motion.timings });
       return motion;
     } catch (err) {
       if (id === this.generation) this.fail(err, 'generate');
@@ -353,8 +357,10 @@ export class MotionScribeElement extends HTMLElement {
     this.emit('error', detail);
   }
 
+  // As media elements' and <model-viewer>'s events, they do not bubble: an `error` reaching window would look
+  // like a script error to the page's error monitoring.
   private emit(type: string, detail: unknown): void {
-    this.dispatchEvent(new CustomEvent(type, { detail, bubbles: true }));
+    this.dispatchEvent(new CustomEvent(type, { detail }));
   }
 }
 

@@ -1,6 +1,6 @@
 // Where the element's models come from: a bundle id of the models index beside the widget (as the app's
 // ?models=), or the URL of any bundle's manifest.json, so a site can host the models itself.
-import { chooseBundle, parseBundleIndex } from '../app/bundles';
+import { BundleChoiceError, chooseBundle, parseBundleIndex } from '../app/bundles';
 
 /** A `models` value is a manifest URL when it ends in .json or looks like a URL or path; else a bundle id. */
 export function isManifestUrl(models: string): boolean {
@@ -12,9 +12,9 @@ export async function resolveManifestUrl(models: string, documentBase: string, m
   if (isManifestUrl(models)) return new URL(models, documentBase).href;
   const where = new URL('index.json', modelsRoot).href;
   const response = await fetchImpl(where).catch((err: Error) => {
-    throw new Error(`Could not fetch ${where}: ${err.message}`);
+    throw new BundleChoiceError(`Could not fetch ${where}: ${err.message}`);
   });
-  if (!response.ok) throw new Error(`Could not fetch ${where}: HTTP ${response.status}`);
+  if (!response.ok) throw new BundleChoiceError(`Could not fetch ${where}: HTTP ${response.status}`);
   const index = parseBundleIndex(await response.json().catch(() => null), where);
   return chooseBundle(index, models === '' ? null : models, modelsRoot).manifestUrl;
 }

@@ -1,6 +1,6 @@
 // What the element asks the engine for: its options (or generate()'s) turned into one GenerateRequest.
 import type { GeneratorSpec } from '../contracts/manifest';
-import type { GenerateRequest, SamplingSettings } from '../engine/api';
+import { GenerateRequestError, type GenerateRequest, type SamplingSettings } from '../engine/api';
 import type { Duration } from './attributes';
 
 /** generate()'s argument: every field optional, each missing one taken from the element's attributes. */
@@ -16,7 +16,7 @@ const KIND_ALIASES: Record<string, GeneratorSpec['kind']> = { masked: 'masked', 
 
 /** The bundle's generator for `wanted`: an exact id, else the first of that kind; '' = the first generator. */
 export function chooseGenerator(generators: readonly GeneratorSpec[], wanted: string): GeneratorSpec {
-  if (generators.length === 0) throw new Error('This model bundle has no generator');
+  if (generators.length === 0) throw new GenerateRequestError('This model bundle has no generator');
   if (wanted === '') return generators[0];
   const byId = generators.find((g) => g.id === wanted);
   if (byId) return byId;
@@ -24,7 +24,7 @@ export function chooseGenerator(generators: readonly GeneratorSpec[], wanted: st
   const byKind = kind && generators.find((g) => g.kind === kind);
   if (byKind) return byKind;
   const known = generators.map((g) => `"${g.id}" (${g.kind})`).join(', ');
-  throw new Error(`This model bundle has no generator "${wanted}"; it has ${known}, or say "masked" or "autoregressive"`);
+  throw new GenerateRequestError(`This model bundle has no generator "${wanted}"; it has ${known}, or say "masked" or "autoregressive"`);
 }
 
 /** A seed for a generation that names none: random, so each one differs, but reported with the motion. */
