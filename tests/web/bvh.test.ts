@@ -8,7 +8,7 @@ import fc from 'fast-check';
 import { describe, expect, it } from 'vitest';
 import { MotionFileError, readMotionFiles } from '../../web/app/motionFile';
 import { VALUES_PER_FRAME } from '../../web/contracts/skeleton';
-import { BvhError, bvhToMotion, nearestRotation, parseBvh } from '../../web/import/bvh';
+import { BvhError, MAX_SOURCE_FRAMES, bvhToMotion, nearestRotation, parseBvh } from '../../web/import/bvh';
 import { BUILTIN_RIG_MAPS, RigMapError, rigMapFromJson } from '../../web/import/rigMap';
 
 interface GoldenCase { name: string; rig: string; source_fps: number; fps: number; bvh: string; frames: number[][][] }
@@ -123,7 +123,8 @@ describe('malformed BVH', () => {
     expect(() => parseBvh('HIERARCHY\nROOT a\n{\nOFFSET 0 0 x\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n')).toThrow(/OFFSET of a: "x" is not a number/);
     expect(() => parseBvh(valid.replace('Frame Time: 0.0333333', 'Frame Time: 0'))).toThrow(/Bad Frame Time/);
     expect(() => parseBvh(valid.replace(/Frames: \d+/, 'Frames: 999'))).toThrow(/MOTION has \d+ values, expected 999 frames/);
-    expect(() => bvhToMotion(valid, { fps: 20, maxFrames: 5 })).toThrow(/at most 5|more than 5/);
+    expect(() => bvhToMotion(valid, { fps: 20, maxFrames: 5 })).toThrow(/24 at 20 fps: more than the 5 accepted/);
+    expect(() => parseBvh(valid.replace(/Frames: \d+/, 'Frames: 999999999'))).toThrow(`at most ${MAX_SOURCE_FRAMES} are read`);
   });
 });
 

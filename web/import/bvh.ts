@@ -47,6 +47,8 @@ export interface BvhMotion {
 }
 
 const AXES: Record<string, number> = { X: 0, Y: 1, Z: 2 };
+/** Source frames read at most (about 28 minutes at 120 fps): the importer holds a few numbers per frame and joint. */
+export const MAX_SOURCE_FRAMES = 200_000;
 const NUMBER = /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/;
 
 function number(token: string | undefined, what: string): number {
@@ -131,78 +133,103 @@ export function parseBvh(text: string): Bvh {
   const frameTime = number(m[2], 'Frame Time');
   if (!(frameTime > 0)) throw new BvhError(`Bad Frame Time ${m[2]}: it must be above 0`);
   if (frameCount < 1) throw new BvhError('MOTION has no frames');
+  if (frameCount > MAX_SOURCE_FRAMES) throw new BvhError(`MOTION has ${m[1].slice(0, 12)} frames; at most ${MAX_SOURCE_FRAMES} are read`);
   const channelCount = sk.channels.reduce((s, c) => s + c.length, 0);
-  const words = motionText.slice(m.index + m[0].length).split(/\s+/).filter((w) => w.length > 0);
   const need = frameCount * channelCount;
-  if (words.length < need) throw new BvhError(`MOTION has ${words.length} values, expected ${frameCount} frames x ${channelCount} channels`);
   const values = new Float64Array(need);
-  for (let k = 0; k < need; k++) values[k] = number(words[k], `MOTION frame ${Math.floor(k / Math.max(1, channelCount))}`);
+  const word = /\S+/g;
+  word.lastIndex = m.index + m[0].length;
+  for (let k = 0; k < need; k++) {
+    const w = word.exec(motionText);
+    if (!w) throw new BvhError(`MOTION has ${k} values, expected ${frameCount} frames x ${channelCount} channels`);
+    values[k] = number(w[0], `MOTION frame ${Math.floor(k / channelCount)}`);
+  }
   return { skeleton: sk, values, frameCount, channelCount, frameTime };
 }
 
-// 3x3 matrices: row-major Float64Array(9), applied to column vectors.
+// 3x3 matrices: row-major, applied to column vectors. The per-frame work runs on flat Float64Arrays with no
+// allocation per joint, so a long capture converts in seconds.
 type M3 = Float64Array;
 type V3 = [number, number, number];
 
-function matmul(a: M3, b: M3): M3 {
-  const o = new Float64Array(9);
-  for (let r = 0; r < 3; r++) for (let c = 0; c < 3; c++) o[r * 3 + c] = a[r * 3] * b[c] + a[r * 3 + 1] * b[3 + c] + a[r * 3 + 2] * b[6 + c];
-  return o;
+/** o = a @ b for 3x3 blocks at offsets (o must not alias a or b). */
+function matmulInto(o: Float64Array, oi: number, a: Float64Array, ai: number, b: Float64Array, bi: number): void {
+  for (let r = 0; r < 3; r++) {
+    for (let c = 0; c < 3; c++) {
+      o[oi + r * 3 + c] = a[ai + r * 3] * b[bi + c] + a[ai + r * 3 + 1] * b[bi + 3 + c] + a[ai + r * 3 + 2] * b[bi + 6 + c];
+    }
+  }
 }
 
-const apply = (a: M3, v: V3): V3 => [
-  a[0] * v[0] + a[1] * v[1] + a[2] * v[2], a[3] * v[0] + a[4] * v[1] + a[5] * v[2], a[6] * v[0] + a[7] * v[1] + a[8] * v[2],
+const apply = (a: ArrayLike<number>, v: ArrayLike<number>, ai = 0): V3 => [
+  a[ai] * v[0] + a[ai + 1] * v[1] + a[ai + 2] * v[2], a[ai + 3] * v[0] + a[ai + 4] * v[1] + a[ai + 5] * v[2],
+  a[ai + 6] * v[0] + a[ai + 7] * v[1] + a[ai + 8] * v[2],
 ];
 const IDENTITY = (): M3 => Float64Array.from([1, 0, 0, 0, 1, 0, 0, 0, 1]);
 
-function axisRotation(axis: number, degrees: number): M3 {
+/** Writes the rotation about one axis (right-handed, degrees) into `o` (bvh.axis_rotation). */
+function axisRotationInto(o: Float64Array, axis: number, degrees: number): void {
   const a = (degrees * Math.PI) / 180;
   const c = Math.cos(a);
   const s = Math.sin(a);
-  const [i, j] = ([[1, 2], [2, 0], [0, 1]] as const)[axis];
-  const o = new Float64Array(9);
+  const [i, j] = AXIS_PLANES[axis];
+  o.fill(0);
   o[axis * 4] = 1;
   o[i * 4] = c;
   o[j * 4] = c;
   o[i * 3 + j] = -s;
   o[j * 3 + i] = s;
-  return o;
 }
+const AXIS_PLANES = [[1, 2], [2, 0], [0, 1]] as const;
 
-/** World positions [T][J] and rotations [T][J] (End Sites included): channels multiply in file order, a
- * position channel replaces the offset on its axis (bvh.py). */
-export function forwardKinematics(bvh: Bvh): { pos: V3[][]; rot: M3[][] } {
+/** Forward kinematics (bvh.py: channels multiply in file order, a position channel replaces the offset on its
+ * axis) keeping the world positions of the joints in `keep` [T, K, 3] and the world rotation of `rotOf` [T, 9]. */
+export function forwardKinematics(bvh: Bvh, keep: readonly number[], rotOf: number): { pos: Float64Array; rot: Float64Array } {
   const { skeleton: sk, values, frameCount: T, channelCount: C } = bvh;
+  const nJ = sk.names.length;
   const starts: number[] = [];
   sk.channels.reduce((s, c) => (starts.push(s), s + c.length), 0);
-  const pos: V3[][] = [];
-  const rot: M3[][] = [];
+  const kinds = sk.channels.map((cs) => cs.map((c) => ({ axis: AXES[c[0]], position: c.endsWith('position') })));
+  const worldRot = new Float64Array(nJ * 9);
+  const worldPos = new Float64Array(nJ * 3);
+  const local = new Float64Array(9);
+  const step = new Float64Array(9);
+  const tmp = new Float64Array(9);
+  const pos = new Float64Array(T * keep.length * 3);
+  const rot = new Float64Array(T * 9);
   for (let t = 0; t < T; t++) {
-    const wp: V3[] = [];
-    const wr: M3[] = [];
-    for (let j = 0; j < sk.names.length; j++) {
-      let r = IDENTITY();
-      const tr: V3 = [...sk.offsets[j]];
-      sk.channels[j].forEach((c, k) => {
+    for (let j = 0; j < nJ; j++) {
+      local.set(IDENTITY_9);
+      const tr: V3 = [sk.offsets[j][0], sk.offsets[j][1], sk.offsets[j][2]];
+      const ks = kinds[j];
+      for (let k = 0; k < ks.length; k++) {
         const v = values[t * C + starts[j] + k];
-        if (c.endsWith('position')) tr[AXES[c[0]]] = v;
-        else r = matmul(r, axisRotation(AXES[c[0]], v));
-      });
+        if (ks[k].position) {
+          tr[ks[k].axis] = v;
+        } else {
+          axisRotationInto(step, ks[k].axis, v);
+          matmulInto(tmp, 0, local, 0, step, 0);
+          local.set(tmp);
+        }
+      }
       const p = sk.parents[j];
       if (p < 0) {
-        wr.push(r);
-        wp.push(tr);
+        worldRot.set(local, j * 9);
+        worldPos.set(tr, j * 3);
       } else {
-        const off = apply(wr[p], tr);
-        wr.push(matmul(wr[p], r));
-        wp.push([wp[p][0] + off[0], wp[p][1] + off[1], wp[p][2] + off[2]]);
+        const off = apply(worldRot, tr, p * 9);
+        matmulInto(worldRot, j * 9, worldRot, p * 9, local, 0);
+        worldPos[j * 3] = worldPos[p * 3] + off[0];
+        worldPos[j * 3 + 1] = worldPos[p * 3 + 1] + off[1];
+        worldPos[j * 3 + 2] = worldPos[p * 3 + 2] + off[2];
       }
     }
-    pos.push(wp);
-    rot.push(wr);
+    keep.forEach((j, k) => pos.set(worldPos.subarray(j * 3, j * 3 + 3), (t * keep.length + k) * 3));
+    rot.set(worldRot.subarray(rotOf * 9, rotOf * 9 + 9), t * 9);
   }
   return { pos, rot };
 }
+const IDENTITY_9 = IDENTITY();
 
 const UP_TO_Y: Record<Up, number[]> = { // rotation taking a rig's up axis to +Y (body.py)
   '+y': [1, 0, 0, 0, 1, 0, 0, 0, 1],
@@ -222,10 +249,22 @@ const cross = (a: V3, b: V3): V3 => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[
 const unit = (a: V3): V3 => scale(a, 1 / Math.max(norm(a), 1e-9));
 const mid = (a: V3, b: V3): V3 => scale(add(a, b), 0.5);
 
-function median(xs: number[]): number {
-  const s = [...xs].sort((a, b) => a - b);
+function median(xs: Float64Array): number {
+  const s = Float64Array.from(xs).sort();
   const h = Math.floor(s.length / 2);
   return s.length % 2 ? s[h] : (s[h - 1] + s[h]) / 2;
+}
+
+/** Flat [T, 18, 3] COCO-18 joints in the canonical world (Y up). */
+class Joints3D {
+  constructor(readonly data: Float64Array, readonly frames: number) {}
+  at(t: number, j: number): V3 {
+    const i = (t * JOINT_COUNT + j) * 3;
+    return [this.data[i], this.data[i + 1], this.data[i + 2]];
+  }
+  set(t: number, j: number, v: V3): void {
+    this.data.set(v, (t * JOINT_COUNT + j) * 3);
+  }
 }
 
 const J = {
@@ -233,21 +272,30 @@ const J = {
   rShoulder: jointIndex('right_shoulder'), lShoulder: jointIndex('left_shoulder'),
   rKnee: jointIndex('right_knee'), lKnee: jointIndex('left_knee'), rAnkle: jointIndex('right_ankle'), lAnkle: jointIndex('left_ankle'),
 };
+const BODY_KEYS = ['neck', 'right_shoulder', 'right_elbow', 'right_wrist', 'left_shoulder', 'left_elbow', 'left_wrist',
+  'right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle'] as const;
 
 /** Torso frame columns (forward, up, right) as a row-major matrix (body.body_frame). */
-function bodyFrame(j: V3[]): M3 {
-  const up = unit(sub(j[J.neck], mid(j[J.rHip], j[J.lHip])));
-  const side = add(sub(j[J.rShoulder], j[J.lShoulder]), sub(j[J.rHip], j[J.lHip]));
+function bodyFrame(j: Joints3D, t: number): M3 {
+  const up = unit(sub(j.at(t, J.neck), mid(j.at(t, J.rHip), j.at(t, J.lHip))));
+  const side = add(sub(j.at(t, J.rShoulder), j.at(t, J.lShoulder)), sub(j.at(t, J.rHip), j.at(t, J.lHip)));
   const right = unit(sub(side, scale(up, dot(side, up))));
   const fwd = cross(up, right);
   return Float64Array.from([fwd[0], up[0], right[0], fwd[1], up[1], right[1], fwd[2], up[2], right[2]]);
 }
 
-function bodyHeight(joints: V3[][], head: V3[]): number {
+function bodyHeight(j: Joints3D, head: (t: number) => V3): number {
   const d = (a: V3, b: V3) => norm(sub(a, b));
-  const leg = joints.map((j) => 0.5 * (d(j[J.rHip], j[J.rKnee]) + d(j[J.rKnee], j[J.rAnkle]) + d(j[J.lHip], j[J.lKnee]) + d(j[J.lKnee], j[J.lAnkle])));
-  const torso = joints.map((j) => d(mid(j[J.rHip], j[J.lHip]), j[J.neck]));
-  const neck = joints.map((j, t) => d(j[J.neck], head[t]));
+  const T = j.frames;
+  const leg = new Float64Array(T);
+  const torso = new Float64Array(T);
+  const neck = new Float64Array(T);
+  for (let t = 0; t < T; t++) {
+    leg[t] = 0.5 * (d(j.at(t, J.rHip), j.at(t, J.rKnee)) + d(j.at(t, J.rKnee), j.at(t, J.rAnkle))
+      + d(j.at(t, J.lHip), j.at(t, J.lKnee)) + d(j.at(t, J.lKnee), j.at(t, J.lAnkle)));
+    torso[t] = d(mid(j.at(t, J.rHip), j.at(t, J.lHip)), j.at(t, J.neck));
+    neck[t] = d(j.at(t, J.neck), head(t));
+  }
   return median(leg) + median(torso) + median(neck);
 }
 
@@ -309,20 +357,21 @@ export function nearestRotation(a: M3): M3 {
   return o;
 }
 
-function resample(x: V3[][], fpsIn: number, fpsOut: number, maxFrames: number): V3[][] {
-  const T = x.length;
+/** project.resample: linear, keeping the first frame and every output time inside the clip. */
+function resample(x: Joints3D, fpsIn: number, fpsOut: number): Joints3D {
+  const T = x.frames;
   if (Math.abs(fpsIn - fpsOut) < 1e-6 || T < 2) return x;
   const n = Math.floor((T - 1) * fpsOut / fpsIn + 1e-3) + 1;
-  if (n > maxFrames) throw new BvhError(`The clip is ${n} frames at ${fpsOut} fps; at most ${maxFrames} are accepted`);
-  const out: V3[][] = [];
+  const per = JOINT_COUNT * 3;
+  const out = new Float64Array(n * per);
   for (let k = 0; k < n; k++) {
     const src = k * (fpsIn / fpsOut);
     const i0 = Math.min(Math.floor(src), T - 1);
     const i1 = Math.min(i0 + 1, T - 1);
     const w = src - i0;
-    out.push(x[i0].map((a, j) => { const b = x[i1][j]; return [(1 - w) * a[0] + w * b[0], (1 - w) * a[1] + w * b[1], (1 - w) * a[2] + w * b[2]]; }));
+    for (let e = 0; e < per; e++) out[k * per + e] = (1 - w) * x.data[i0 * per + e] + w * x.data[i1 * per + e];
   }
-  return out;
+  return new Joints3D(out, n);
 }
 
 export interface BvhOptions {
@@ -336,8 +385,10 @@ export interface BvhOptions {
 export function bvhToMotion(text: string, { fps, maxFrames = 12_000, rigMaps }: BvhOptions): BvhMotion {
   const bvh = parseBvh(text);
   const sourceFps = 1 / bvh.frameTime;
-  if (Math.floor((bvh.frameCount - 1) * fps / sourceFps + 1e-3) + 1 > maxFrames) {
-    throw new BvhError(`The clip is ${bvh.frameCount} frames at ${sourceFps.toFixed(3)} fps, more than ${maxFrames} at ${fps} fps`);
+  const T = bvh.frameCount;
+  const outFrames = Math.abs(sourceFps - fps) < 1e-6 || T < 2 ? T : Math.floor((T - 1) * fps / sourceFps + 1e-3) + 1;
+  if (outFrames > maxFrames) {
+    throw new BvhError(`The clip is ${T} frames at ${Number(sourceFps.toPrecision(6))} fps, ${outFrames} at ${fps} fps: more than the ${maxFrames} accepted`);
   }
   let chosen;
   try {
@@ -347,53 +398,56 @@ export function bvhToMotion(text: string, { fps, maxFrames = 12_000, rigMaps }: 
     throw err;
   }
   const { rig, found } = chosen;
-  const { pos, rot } = forwardKinematics(bvh);
+  // the joints the conversion reads: body, head, and face joints where the rig maps them
+  const keys = [...BODY_KEYS, 'head', ...FACE_KEYS.filter((k) => found.has(k))];
+  const slot = new Map(keys.map((k, i) => [k, i]));
+  const { pos, rot } = forwardKinematics(bvh, keys.map((k) => found.get(k)!), found.get('head')!);
   const a = Float64Array.from(UP_TO_Y[rig.up]);
-  const at = (key: string) => found.get(key)!;
-  const world = pos.map((frame) => frame.map((p) => apply(a, p)));
-  const joints: V3[][] = world.map((w) => {
-    const j: V3[] = Array.from({ length: JOINT_COUNT }, () => [0, 0, 0] as V3);
-    for (const key of ['neck', 'right_shoulder', 'right_elbow', 'right_wrist', 'left_shoulder', 'left_elbow', 'left_wrist',
-      'right_hip', 'right_knee', 'right_ankle', 'left_hip', 'left_knee', 'left_ankle']) j[jointIndex(key)] = w[at(key)];
-    return j;
-  });
-  const head = world.map((w) => w[at('head')]);
+  const K = keys.length;
+  const world = (t: number, key: string): V3 => apply(a, pos.subarray((t * K + slot.get(key)!) * 3));
+  const joints = new Joints3D(new Float64Array(T * JOINT_COUNT * 3), T);
+  for (let t = 0; t < T; t++) for (const key of BODY_KEYS) joints.set(t, jointIndex(key), world(t, key));
+  const head = (t: number) => world(t, 'head');
   const height = bodyHeight(joints, head);
   if (!(height > 1e-9) || !Number.isFinite(height)) throw new BvhError(`The body height is ${height}: the mapped joints do not span a body`);
-  // head frame calibrated once per clip: the mean rotation taking the head's axes to the torso's (face.py)
-  const headRot = rot.map((r) => matmul(a, r[at('head')]));
-  const torso = joints.map(bodyFrame);
+  // the head frame, calibrated once per clip: the mean rotation taking the head's axes to the torso's (face.py)
+  const headRot = new Float64Array(T * 9);
   const sum = new Float64Array(9);
-  headRot.forEach((h, t) => {
+  for (let t = 0; t < T; t++) {
+    matmulInto(headRot, t * 9, a, 0, rot, t * 9);
+    const torso = bodyFrame(joints, t);
+    const h = headRot.subarray(t * 9, t * 9 + 9);
     for (let i = 0; i < 3; i++) for (let k = 0; k < 3; k++) {
-      sum[i * 3 + k] += h[i] * torso[t][k] + h[3 + i] * torso[t][3 + k] + h[6 + i] * torso[t][6 + k];
+      sum[i * 3 + k] += h[i] * torso[k] + h[3 + i] * torso[3 + k] + h[6 + i] * torso[6 + k];
     }
-  });
-  const calib = nearestRotation(sum.map((v) => v / headRot.length));
+  }
+  const calib = nearestRotation(sum.map((v) => v / T));
   const offsets = rig.faceOffsets ?? (faceConfig.face_offsets as Record<string, number[]>);
-  joints.forEach((j, t) => {
-    const frame = matmul(headRot[t], calib);
+  const frame = new Float64Array(9);
+  for (let t = 0; t < T; t++) {
+    matmulInto(frame, 0, headRot, t * 9, calib, 0);
+    const h = head(t);
     for (const key of FACE_KEYS) {
-      const idx = found.get(key);
-      j[jointIndex(key)] = idx !== undefined ? world[t][idx] : add(head[t], scale(apply(frame, offsets[key] as V3), height));
+      joints.set(t, jointIndex(key), slot.has(key) ? world(t, key) : add(h, scale(apply(frame, offsets[key]), height)));
     }
-  });
+  }
   // camera on the subject's front in the first frame, right side on image left (project.py, yaw 0)
-  const j0 = joints[0];
-  const side = add(sub(j0[J.rShoulder], j0[J.lShoulder]), sub(j0[J.rHip], j0[J.lHip]));
+  const side = add(sub(joints.at(0, J.rShoulder), joints.at(0, J.lShoulder)), sub(joints.at(0, J.rHip), joints.at(0, J.lHip)));
   side[1] = 0;
   if (norm(side) < 1e-9) throw new BvhError("Cannot find the subject's front: shoulders and hips are vertical in the first frame");
   const right = scale(side, 1 / norm(side));
   const front = cross([0, 1, 0], right);
   const imageX = cross([0, 1, 0], front);
-  const out = resample(joints, sourceFps, fps, maxFrames);
-  const origin = mid(out[0][J.rHip], out[0][J.lHip]);
-  const frames = new Float32Array(out.length * VALUES_PER_FRAME);
-  out.forEach((j, t) => j.forEach((p, k) => {
-    const rel = scale(sub(p, origin), 1 / height);
-    frames[t * VALUES_PER_FRAME + k * 2] = dot(rel, imageX);
-    frames[t * VALUES_PER_FRAME + k * 2 + 1] = -rel[1];
-  }));
+  const out = resample(joints, sourceFps, fps);
+  const origin = mid(out.at(0, J.rHip), out.at(0, J.lHip));
+  const frames = new Float32Array(out.frames * VALUES_PER_FRAME);
+  for (let t = 0; t < out.frames; t++) {
+    for (let k = 0; k < JOINT_COUNT; k++) {
+      const rel = scale(sub(out.at(t, k), origin), 1 / height);
+      frames[t * VALUES_PER_FRAME + k * 2] = dot(rel, imageX);
+      frames[t * VALUES_PER_FRAME + k * 2 + 1] = -rel[1];
+    }
+  }
   if (!frames.every(Number.isFinite)) throw new BvhError("The motion's coordinates are not finite (the file's numbers overflow)");
-  return { frames, frameCount: out.length, fps, rig: rig.name, sourceFps, sourceFrames: bvh.frameCount };
+  return { frames, frameCount: out.frames, fps, rig: rig.name, sourceFps, sourceFrames: T };
 }
