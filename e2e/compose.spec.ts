@@ -198,3 +198,29 @@ test('an opened motion is encoded with the joint2d tokenizer, then a span edit k
   }
   await expect(panel.getByTestId('edit-changed')).toHaveText(/^frames \d+-\d+ changed$/);
 });
+
+test('a chain past max_tokens is edited in a window: the selection changes, every other token stays', async ({ page }) => {
+  await ready(page);
+  await form(page, 'masked_joint2d', 6, 21);
+  await page.getByLabel('Describe a motion').fill('walk forward, then run');
+  await page.getByTestId('chain-panel').getByRole('button', { name: 'Make the chain' }).click();
+  await waitFor(page, 'Generated a chain');
+  const panel = page.getByTestId('edit-panel');
+  const before = await tokens(page);
+  expect(before).toHaveLength(60 * C); // past the fixture's 49 max_tokens
+  await panel.getByLabel('Edit from step').fill('50');
+  await panel.getByLabel('Edit to step').fill('58');
+  await panel.getByLabel('head').check();
+  await panel.getByRole('button', { name: 'Resample selection' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '1');
+  const after = await tokens(page);
+  let changed = 0;
+  for (let i = 0; i < before.length; i++) {
+    const t = Math.floor(i / C);
+    if (!(t >= 50 && t < 58 && i % C === 2)) expect(after[i], `token ${t},${i % C}`).toBe(before[i]);
+    else if (after[i] !== before[i]) changed++;
+  }
+  expect(changed).toBeGreaterThan(0);
+  // The segment rows stay on the timeline after the edit.
+  await expect(page.getByTestId('composition-timeline').getByTestId('timeline-segment')).toHaveText(['walk forward', 'run']);
+});

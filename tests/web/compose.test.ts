@@ -5,7 +5,7 @@ import path from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
 import { CHAIN } from '../../web/contracts/editing';
 import { GenerateRequestError, TextInputError, type ChainRequest, type GenerateRequest } from '../../web/engine/api';
-import { chainSeeds, columnMask, seamWindows } from '../../web/engine/compose';
+import { chainSeeds, columnMask, inpaintWindow, seamWindows } from '../../web/engine/compose';
 import { Engine } from '../../web/engine/engine';
 import { fileLoader } from './fileLoader';
 
@@ -33,6 +33,14 @@ describe('chain plan', () => {
       { boundary: 30, startStep: 28, endStep: 31, windowStart: 22, windowEnd: 33 },
     ]);
     expect(seamWindows([1, 1], 2, 6)).toEqual([{ boundary: 1, startStep: 1, endStep: 1, windowStart: 0, windowEnd: 2 }]);
+  });
+  it('an inpainting window past max_tokens holds every editable step, centred and clipped to the map', () => {
+    const mask = (steps: number, from: number, to: number) => { const m = new Uint8Array(steps * 2); m.fill(1, from * 2, to * 2); return m; };
+    expect(inpaintWindow(mask(100, 40, 50), 2, 20)).toEqual({ start: 35, end: 55 });
+    expect(inpaintWindow(mask(100, 2, 5), 2, 20)).toEqual({ start: 0, end: 20 });
+    expect(inpaintWindow(mask(100, 95, 100), 2, 20)).toEqual({ start: 80, end: 100 });
+    expect(inpaintWindow(mask(100, 10, 31), 2, 20)).toBeNull();
+    expect(inpaintWindow(mask(100, 0, 0), 2, 20)).toBeNull();
   });
   it('a column mask covers every step of the chosen columns', () => {
     expect(Array.from(columnMask(2, 3, [0, 2]))).toEqual([1, 0, 1, 1, 0, 1]);
@@ -116,6 +124,27 @@ describe('engine.chain on the fixture bundle', () => {
     expect((err as Error).message).toMatch(/Duration must be a positive number of seconds/);
     err = await refused({ ...settings, seed: 1.5, segments: [seg] });
     expect((err as Error).message).toMatch(/Seed must be a whole number/);
+  });
+});
+
+describe('inpainting a map past max_tokens', () => {
+  it('runs the generator on one window holding the edit and keeps the rest of the map', async () => {
+    const chain = await engine.chain({ ...settings, seed: 2, segments: [{ text: 'walk', seconds: 8 }, { text: 'run', seconds: 8 }] });
+    const N = chain.tokens.length / C;
+    expect(N).toBe(80);
+    const editable = new Uint8Array(N * C);
+    for (let t = 60; t < 66; t++) editable[t * C + RIGHT_ARM] = 1;
+    const edited = await plain('wave', 1, 9, { inpaint: { tokens: chain.tokens, editable } });
+    expect(edited.frameCount).toBe(4 * N);
+    // The same as inpainting the window (max_tokens = 49 steps around steps 60-65: 39..88 clipped to 31..80) alone.
+    const from = 31 * C;
+    const windowed = await plain('wave', 1, 9, { inpaint: { tokens: chain.tokens.slice(from), editable: editable.slice(from) } });
+    expect(Array.from(edited.tokens.slice(from))).toEqual(Array.from(windowed.tokens));
+    expect(Array.from(edited.tokens.slice(0, from))).toEqual(Array.from(chain.tokens.slice(0, from)));
+    for (let i = 0; i < edited.tokens.length; i++) if (!editable[i]) expect(edited.tokens[i]).toBe(chain.tokens[i]);
+    const wide = new Uint8Array(N * C).fill(1);
+    await expect(plain('wave', 1, 9, { inpaint: { tokens: chain.tokens, editable: wide } }))
+      .rejects.toThrow('The edit spans more than 49 steps; this generator regenerates at most 49 steps at a time: select fewer');
   });
 });
 

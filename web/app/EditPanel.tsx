@@ -45,9 +45,9 @@ function editsOf(stack: EditStack<EditState>): EditProvenance[] {
   return stack.states.slice(0, stack.index + 1).flatMap((s) => (s.edit ? [s.edit] : []));
 }
 
-function tooLong(spec: GeneratorSpec, steps: number, fps: number, downsample: number): string | null {
-  if (steps <= spec.max_tokens) return null;
-  return `This motion is ${steps} steps long; ${spec.title} edits motions of at most ${spec.max_tokens} steps (${(spec.max_tokens * downsample / fps).toFixed(1)} s).`;
+/** Why a masked edit of `steps` steps cannot run: the generator regenerates at most max_tokens steps at a time. */
+function windowProblem(spec: GeneratorSpec, steps: number): string | null {
+  return steps > spec.max_tokens ? `${spec.title} regenerates at most ${spec.max_tokens} steps at a time; this would be ${steps}.` : null;
 }
 
 export function EditPanel({ source, imported, client, manifest, onResult, onError }: Props) {
@@ -122,12 +122,14 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   const mask = editableMask(timeSteps, C, { start: lo, end: hi, columns });
   const empty = !mask.some((v) => v === 1);
   const pct = (frame: number) => `${(100 * frame) / result.frameCount}%`;
-  const lengthProblem = tooLong(spec, timeSteps, fps, downsample);
   const extra = Number.isFinite(extraSeconds) && extraSeconds > 0 ? stepsFor(extraSeconds, fps, downsample) : 0;
-  const continueProblem = lengthProblem ?? (extra === 0 ? 'Give a positive number of seconds to continue by.'
-    : timeSteps + extra > spec.max_tokens ? `Continuing by ${extra} steps would make ${timeSteps + extra}; ${spec.title} writes at most ${spec.max_tokens}.` : null);
-  const fromProblem = lo < 1 ? 'Move "From step" past 0 to keep some tokens.' : lo >= timeSteps ? 'Move "From step" before the end.' : lengthProblem;
-  const spanProblem = !masked ? EDIT_UNAVAILABLE : lengthProblem ?? (empty ? 'Select at least one step.' : null);
+  // Masked edits of a map past max_tokens (a chain) run in a max_tokens window; the AR writes whole motions of at most max_tokens.
+  const continueProblem = extra === 0 ? 'Give a positive number of seconds to continue by.'
+    : masked ? windowProblem(spec, extra)
+      : timeSteps + extra > spec.max_tokens ? `Continuing by ${extra} steps would make ${timeSteps + extra}; ${spec.title} writes at most ${spec.max_tokens}.` : null;
+  const fromProblem = lo < 1 ? 'Move "From step" past 0 to keep some tokens.' : lo >= timeSteps ? 'Move "From step" before the end.'
+    : masked ? windowProblem(spec, timeSteps - lo) : null;
+  const spanProblem = !masked ? EDIT_UNAVAILABLE : empty ? 'Select at least one step.' : windowProblem(spec, hi - lo);
 
   async function run(next: GenerateRequest, edit: Omit<EditProvenance, 'token_count' | 'prompt' | 'seed'>,
     describe: (changed: ReturnType<typeof changedFrames>) => string) {
@@ -152,14 +154,14 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   const base = { ...request, text, seed, prefix: undefined, inpaint: undefined };
 
   function resampleSpan() {
-    void run({ ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: mask } },
+    void run({ ...base, tokenCount: undefined, inpaint: { tokens: result.tokens.slice(), editable: mask } },
       { kind: 'resample', start_step: lo, end_step: hi, parts: columns.length ? columns.map((c) => names[c]) : [...names] },
       (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
   }
 
   function regenerateFrom() {
     const next: GenerateRequest = masked
-      ? { ...base, tokenCount: timeSteps, inpaint: { tokens: result.tokens.slice(), editable: editableMask(timeSteps, C, { start: lo, end: timeSteps, columns: [] }) } }
+      ? { ...base, tokenCount: undefined, inpaint: { tokens: result.tokens.slice(), editable: editableMask(timeSteps, C, { start: lo, end: timeSteps, columns: [] }) } }
       // Autoregressive: the first lo codes written as they are, the rest drawn; a fixed length stays that length.
       : { ...base, prefix: result.tokens.slice(0, lo), tokenCount: request.seconds === 'auto' && request.tokenCount === undefined ? undefined : timeSteps };
     void run(next, { kind: 'resample_from', start_step: lo }, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
@@ -167,7 +169,7 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
 
   function continueMotion() {
     const next: GenerateRequest = masked
-      ? { ...base, tokenCount: timeSteps + extra, inpaint: extendedMap(result.tokens, C, extra) }
+      ? { ...base, tokenCount: undefined, inpaint: extendedMap(result.tokens, C, extra) }
       : { ...base, prefix: result.tokens.slice(), tokenCount: timeSteps + extra };
     void run(next, { kind: 'continue', start_step: timeSteps, end_step: timeSteps + extra }, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
   }
@@ -194,7 +196,6 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
         {changed ? `frames ${changed.first}-${changed.last} changed` : stack.index > 0 ? 'no frame changed' : 'no edits yet'}
       </p>
       {!masked && <p className="muted" data-testid="edit-unavailable">{EDIT_UNAVAILABLE}</p>}
-      {lengthProblem && <p className="unavailable" data-testid="edit-too-long">{lengthProblem}</p>}
       <div className="row">
         <label className="field">
           <span>From step {lo} ({((lo * downsample) / fps).toFixed(2)} s)</span>

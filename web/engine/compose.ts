@@ -105,3 +105,23 @@ export async function generateChain(segments: readonly PlannedSegment[], columns
   }
   return { tokens, seeds, seams };
 }
+
+/**
+ * The window an inpainting of a map longer than `maxTokens` runs in (the generator reads at most that many
+ * steps): every editable step inside, centred where it can be, clipped to the map. Null when the editable
+ * steps span more than `maxTokens` (or none is editable: then nothing runs).
+ */
+export function inpaintWindow(editable: Uint8Array, columns: number, maxTokens: number): { start: number; end: number } | null {
+  const steps = editable.length / columns;
+  let first = -1;
+  let last = -1;
+  for (let i = 0; i < editable.length; i++) {
+    if (!editable[i]) continue;
+    if (first < 0) first = Math.floor(i / columns);
+    last = Math.floor(i / columns);
+  }
+  const width = Math.min(maxTokens, steps);
+  if (first < 0 || last - first + 1 > width) return null;
+  const start = Math.max(0, Math.min(steps - width, first - Math.floor((width - (last - first + 1)) / 2)));
+  return { start, end: start + width };
+}

@@ -6,18 +6,21 @@ import {
   type LoadProgress, type ReconstructRequest, type ReconstructResult,
 } from './api';
 import { CHAIN, columnPartNames } from '../contracts/editing';
-import { chainCalls, generateChain, type PlannedSegment } from './compose';
+import { chainCalls, generateChain, inpaintWindow, type PlannedSegment } from './compose';
 import { partsNamed } from './promptSplit';
 import { tokenCountForSeconds, tokenTiming } from './duration';
-import { AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator, type Generator } from './generators';
+import {
+  AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator,
+  type Generator, type StepTrace,
+} from './generators';
 import { fetchLoader, type Loader } from './loader';
 import { loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
-import { mulberry32 } from './sampling';
-import { checkSampling, resolveSampling } from './samplingSettings';
+import { mulberry32, type Rng } from './sampling';
+import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
-import { TextEncoderModel } from './text';
+import { TextEncoderModel, type TextCondition } from './text';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
 
 export interface EngineOptions {
@@ -161,6 +164,31 @@ export class Engine {
     return Array.from(prefix);
   }
 
+  /**
+   * Inpainting a map past max_tokens (a chain's, say): the generator runs on one max_tokens window holding every
+   * editable step (compose.ts inpaintWindow), the rest of the map is kept as it is and decoded whole.
+   */
+  private async inpaintLongMap(generator: MaskedGenerator, text: TextCondition, inpaint: { tokens: Int32Array; editable: Uint8Array },
+    opts: ResolvedSampling, rng: Rng, trace: StepTrace): Promise<Int32Array> {
+    const C = generator.tokenizer.columns;
+    const max = generator.spec.max_tokens;
+    if (inpaint.editable.length !== inpaint.tokens.length) {
+      throw new GenerateRequestError(`The editable mask holds ${inpaint.editable.length} entries for ${inpaint.tokens.length} tokens`);
+    }
+    const codes = Int32Array.from(inpaint.tokens);
+    if (!inpaint.editable.some((e) => e === 1)) return codes;
+    const window = inpaintWindow(inpaint.editable, C, max);
+    if (!window) {
+      throw new GenerateRequestError(`The edit spans more than ${max} steps; this generator regenerates at most ${max} steps at a time: select fewer`);
+    }
+    const [from, to] = [window.start * C, window.end * C];
+    const made = await generator.generate(text, {
+      length: window.end - window.start, steps: opts.steps, kept: codes.slice(from, to), editable: inpaint.editable.slice(from, to),
+    }, opts, rng, trace);
+    codes.set(made, from);
+    return codes;
+  }
+
   /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams. */
   async chain(req: ChainRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
     const start = now();
@@ -290,11 +318,15 @@ export class Engine {
       if (req.prefix) throw new GenerateRequestError('Prefix continuation needs an autoregressive generator; a masked one continues by inpainting');
       const C = generator.tokenizer.columns;
       let length: number;
-      if (req.inpaint) length = req.inpaint.tokens.length / C;
-      else if (tokenCount !== undefined) length = tokenCount;
-      else if (req.seconds === 'auto') length = await generator.estimateLength(text);
-      else length = tokenCountForSeconds(req.seconds, timing);
-      codes = await generator.generate(text, { length, steps: opts.steps, kept: req.inpaint?.tokens, editable: req.inpaint?.editable }, opts, rng, trace);
+      if (req.inpaint && req.inpaint.tokens.length / C > spec.max_tokens) {
+        codes = await this.inpaintLongMap(generator, text, req.inpaint, opts, rng, trace);
+      } else {
+        if (req.inpaint) length = req.inpaint.tokens.length / C;
+        else if (tokenCount !== undefined) length = tokenCount;
+        else if (req.seconds === 'auto') length = await generator.estimateLength(text);
+        else length = tokenCountForSeconds(req.seconds, timing);
+        codes = await generator.generate(text, { length, steps: opts.steps, kept: req.inpaint?.tokens, editable: req.inpaint?.editable }, opts, rng, trace);
+      }
     }
     const generated = now();
 
