@@ -225,3 +225,24 @@ def test_bvh_import_golden_is_current():
     from motionscribe.data.bvh_golden import GOLDEN, golden
     assert json.loads(GOLDEN.read_text()) == json.loads(json.dumps(golden())), \
         "rerun: cd export && uv run python -m motionscribe.data.bvh_golden"
+
+
+def test_cgspeed_and_namespaced_mixamo_skeletons_build(tmp_path):
+    """The fuller CMU skeleton (hip, lower-back, neck and clavicle joints) and a 'mixamorig1:' namespace."""
+    from motionscribe.data.bvh_golden import synthetic_bvh
+    from motionscribe.data.source import count_bvh
+    import zipfile
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "01_01.bvh").write_text(synthetic_bvh(36, 30.0, "ZXY"))
+    with zipfile.ZipFile(src / "more.ZIP", "w") as zf:
+        zf.writestr("takes/Take 7.Bvh", synthetic_bvh(30, 24.0, "XYZ", "mixamorig1:", positions_everywhere=True))
+    assert count_bvh(src) == 2
+    caps = tmp_path / "caps.json"
+    caps.write_text(json.dumps({"clips": [{"file": "01_01", "content": "walk"},
+                                          {"file": "takes/Take 7.bvh", "content": "walk", "style": "happy"}]}))
+    index = build(str(src), str(tmp_path / "out"), json.loads(DEFAULT_CONFIG.read_text()), workers=1, progress=False,
+                  captions=str(caps))
+    assert index["rejected"] == []
+    rigs = {c["id"]: c["rig"] for c in index["clips"] if not c["mirror"]}
+    assert rigs == {"01_01": "cmu", "Take 7": "mixamo"}
