@@ -24,6 +24,7 @@ import numpy as np
 from . import sampling, step_functions
 from .api import GeneratedMotion
 from .paths import CONTRACTS_DIR
+from .provenance import chain_provenance
 from .requests import RequestError, check_prompt
 from .sampling import SamplerSettings
 
@@ -313,6 +314,8 @@ class ChainedMotion(GeneratedMotion):
     clamped_from is the first segment duration that was clamped (each segment's own is in `segments`)."""
     segments: tuple[SegmentResult, ...] = ()
     seams: tuple[Seam, ...] = ()
+    # What made it, in the motion file's provenance layout (motionscribe.provenance, contracts/motion.schema.json)
+    provenance: dict | None = None
 
 
 def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, seed: int,
@@ -374,7 +377,9 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
                                   clamped_from)
                     for i, (segment, part_cols, base, tokens, clamped_from) in enumerate(made))
     clamped = [r.clamped_from for r in results if r.clamped_from is not None]
-    return ChainedMotion(
+    motion = ChainedMotion(
         frames=bundle.decode(gen["tokenizer"], chained), tokens=chained, fps=float(bundle.manifest["motion"]["fps"]),
         generator=gen["id"], seed=seed, settings=settings, clamped_from=clamped[0] if clamped else None,
         segments=results, seams=plan.seams)
+    motion.provenance = chain_provenance(bundle.manifest, gen, motion, tok["downsample"])
+    return motion

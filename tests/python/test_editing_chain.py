@@ -10,7 +10,7 @@ from motionscribe import goldens
 from motionscribe.api import Bundle
 from motionscribe.editing import Segment
 from motionscribe.manifest import sha256_file
-from motionscribe.paths import MODELS_DIR
+from motionscribe.paths import MODELS_DIR, REPO_ROOT
 from motionscribe.requests import RequestError
 
 from closeness import assert_close_json
@@ -97,3 +97,28 @@ def test_segment_seconds_clamp_as_a_plain_request_does(bundle):
     assert [r.span for r in motion.segments] == [(0, 49), (49, 51)]
     assert motion.segments[0].clamped_from == 30.0 and motion.clamped_from == 30.0
     assert motion.frames.shape == (4 * 51, 18, 2)
+
+
+def _schema_validator():
+    import jsonschema
+
+    schema = json.loads((REPO_ROOT / "contracts" / "motion.schema.json").read_text())
+    return jsonschema.Draft7Validator(schema)
+
+
+def test_chain_provenance_is_a_valid_motion_file_provenance(bundle):
+    motion = bundle.chain("walk forward while waving the right hand, then bow", seed=2**32 - 1, seconds=1.2)
+    prov = motion.provenance
+    assert prov["prompt"] == "walk forward while waving the right hand, then bow"
+    assert prov["generator"] == {"id": "masked_joint2d", "title": bundle.generator("masked_joint2d")["title"],
+                                 "kind": "masked"}
+    assert prov["duration"] == pytest.approx(2.4) and prov["token_count"] == len(motion.tokens) == 12
+    assert prov["chain"]["segments"] == [
+        {"prompt": "walk forward", "duration": 1.2, "seed": 2**32 - 1, "start_frame": 0, "end_frame": 24,
+         "part": {"prompt": "waving the right hand", "parts": ["right arm"], "seed": 0}},
+        {"prompt": "bow", "duration": 1.2, "seed": 1, "start_frame": 24, "end_frame": 48}]
+    assert prov["chain"]["seams"] == [{"start_frame": 16, "end_frame": 32, "seed": 3}]   # (s + 2n + j) mod 2^32
+    document = {"format": "motionscribe.motion", "format_version": 1, "fps": motion.fps, "y_axis": "down",
+                "frames": motion.frames[:2].tolist(), "provenance": prov}
+    errors = list(_schema_validator().iter_errors(document))
+    assert not errors, [e.message for e in errors]
