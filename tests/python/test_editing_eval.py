@@ -64,7 +64,7 @@ def test_the_study_runs_on_the_fixture_bundle(world):
     comp = document["composition"]
     assert comp["compositions"] == 2 and comp["locomotion_contents"] == ["walk", "run"]
     assert all(e["base"] != "someone turns left while walking" for e in comp["examples"])   # no 'while' of its own
-    assert set(comp["rows"]) == {"composed", "joined", "base_only"}
+    assert set(comp["rows"]) == {"composed", "joined", "base_only", "part_only"}
     assert document["run"]["generations"] > 0 and document["sizes"]["chains"] == 2
     table = study.editing_markdown(document, "results/editing.json")
     for heading in ("### Locality", "### Seams", "### Chained content", "### Composition"):

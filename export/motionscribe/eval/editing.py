@@ -70,8 +70,10 @@ DEFINITIONS = {
                    "compose rule: 'left hand' -> left arm, none named -> both arms); composed = the base "
                    "generated, then the part's columns inpainted under the part caption (one segment of "
                    "Bundle.chain); joined = the sentence '<base> while <part>' generated alone (same seed); "
-                   "base only = the base tokens before the part. Judge: the evaluator, with the other part "
-                   "frozen to a neutral pose (the median first frame of the test motions, about the neck). "
+                   "base only = the base tokens before the part; arm caption alone = the part caption "
+                   "generated as a plain prompt (same seed), the generator's own reach for the arm action. "
+                   "Judge: the evaluator, with the other part frozen to a neutral pose (the median first "
+                   "frame of the test motions, about the neck). "
                    "Arms view: the neutral body standing still with the motion's shoulders, elbows and wrists "
                    "about the neck; legs view: the motion with elbows and wrists hung neutral from its "
                    "shoulders. Success = top-1 among the arm-action contents (arms view) or the locomotion "
@@ -336,7 +338,7 @@ def composition(study: Study, count: int, rng: np.random.Generator, neutral: np.
     if not loco or not arms:
         raise SystemExit(f"composition needs locomotion and arm-action test clips; the test split has "
                          f"{sorted(study.by_content)}")
-    views = {"composed": ([], []), "joined": ([], []), "base_only": ([], [])}
+    views = {"composed": ([], []), "joined": ([], []), "base_only": ([], []), "part_only": ([], [])}
     loco_labels, arm_labels, parts_used, examples = [], [], [], []
     for i in range(count):
         loco_content, arm_content = loco[i % len(loco)], arms[rng.integers(len(arms))]
@@ -348,8 +350,9 @@ def composition(study: Study, count: int, rng: np.random.Generator, neutral: np.
         motion = study.bundle.chain([Segment(base, part)], generator=study.gen["id"], seed=seed)
         study.generations += 2
         alone = study.decode(study.tokens(joined, seed))
+        part_alone = study.decode(study.tokens(part, seed))
         for name, frames in (("composed", motion.frames), ("joined", alone),
-                             ("base_only", study.decode(motion.segments[0].base_tokens))):
+                             ("base_only", study.decode(motion.segments[0].base_tokens)), ("part_only", part_alone)):
             views[name][0].append(arms_view(frames, neutral))
             views[name][1].append(legs_view(frames, neutral))
         loco_labels.append(loco_content)
@@ -498,7 +501,8 @@ def editing_markdown(document: dict, source: str) -> str:
               f"{_f(ceiling['arms']['top1_in_group'])} | {_f(ceiling['arms']['top3_of_24'])} | "
               f"{_f(ceiling['legs']['top1_in_group'])} | {_f(ceiling['legs']['top3_of_24'])} |"]
     titles = {"composed": "composed (base, then the arm columns inpainted under the arm caption)",
-              "joined": "joined sentence generated alone", "base_only": "base only (before the part)"}
+              "joined": "joined sentence generated alone", "base_only": "base only (before the part)",
+              "part_only": "arm caption generated alone (what the generator makes of it without a base)"}
     for key, row in comp["rows"].items():
         lines.append(f"| {titles[key]} | {_f(row['arms']['top1_in_group'])} | {_f(row['arms']['top3_of_24'])} | "
                      f"{_f(row['legs']['top1_in_group'])} | {_f(row['legs']['top3_of_24'])} |")
