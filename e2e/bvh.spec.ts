@@ -27,11 +27,6 @@ test('a BVH file opens, plays, encodes for editing and exports', async ({ page }
   const player = page.getByTestId('generated-player');
   await expect(player.getByRole('button', { name: 'Pause' })).toBeVisible(); // it plays on its own
 
-  const shown = await digest(page);
-  await input.setInputFiles({ name: 'broken.bvh', mimeType: 'application/octet-stream', buffer: Buffer.from('HIERARCHY\nROOT Hips\n{\n') });
-  await expect(page.getByTestId('error')).toContainText('Could not open broken.bvh: broken.bvh: No MOTION section');
-  expect(await digest(page)).toBe(shown);
-
   await page.getByRole('button', { name: /^Encode for editing/ }).click();
   await waitFor(page, 'Encoded the opened motion');
   await expect(page.getByTestId('edit-panel')).toHaveAttribute('data-tokens', /\d/);
@@ -41,4 +36,9 @@ test('a BVH file opens, plays, encodes for editing and exports', async ({ page }
   expect(doc.format).toBe('motionscribe.motion');
   expect(doc.frames).toHaveLength(CLIP.frames.length);
   expect(doc.provenance.imported_from).toContain('BVH (cmu rig');
+
+  const shown = await digest(page);
+  await input.setInputFiles({ name: 'broken.bvh', mimeType: 'application/octet-stream', buffer: Buffer.from('HIERARCHY\nROOT Hips\n{\n') });
+  await expect(page.getByTestId('error')).toContainText('Could not open broken.bvh: broken.bvh: No MOTION section');
+  expect(await digest(page)).toBe(shown);
 });
