@@ -115,6 +115,17 @@ test('two elements and an iframe embed on a third-party page with `* { all: unse
   });
   expect(state).toMatchObject({ paused: true, time: 0.5, frame: '10', total: 2, type: 'application/zip' });
   expect(state.size).toBeGreaterThan(100);
+  const files = await page.locator('#first').evaluate(async (el: HTMLElementTagNameMap['motion-scribe']) => {
+    const json = await el.export('motion-json');
+    const png = await el.export('png-frames', { preset: 'animatediff', frames: 4 });
+    return { json: JSON.parse(await json.text()), png: { name: png.name, size: png.size, head: Array.from(new Uint8Array(await png.slice(0, 2).arrayBuffer())) } };
+  });
+  expect(files.json).toMatchObject({ format: 'motionscribe.motion', fps: 20, caption: 'a person bows',
+    provenance: { source: 'generated', prompt: 'a person bows', seed: 7, generator: { id: 'masked_joint2d' }, bundle: { id: 'fixtures' } } });
+  expect(files.json.frames).toHaveLength(40);
+  expect(files.png.name).toBe('motionscribe-7_animatediff_512x512_frames.zip');
+  expect(files.png.head).toEqual([0x50, 0x4b]); // "PK"
+  expect(files.png.size).toBeGreaterThan(1000);
 
   // The embed: generated on its own, told its events to this page, and is drawn.
   const frame = await embedFrame(page, app);
@@ -139,6 +150,19 @@ test('two elements and an iframe embed on a third-party page with `* { all: unse
   expect(reply.data.result).toMatchObject({ prompt: 'a person sits down', seed: 5 });
   expect(reply.data.result!.frameCount).toBeGreaterThan(0);
   expect((await embedState(frame)).prompt).toBe('a person sits down');
+  const exported = await page.evaluate(async (app) => {
+    const target = (document.getElementById('embed') as HTMLIFrameElement).contentWindow!;
+    return new Promise<{ name: string; doc: { caption: string } }>((resolve) => {
+      window.addEventListener('message', async function onReply(e) {
+        if (e.data?.id !== 44) return;
+        window.removeEventListener('message', onReply);
+        const file = e.data.result as File;
+        resolve({ name: file.name, doc: JSON.parse(await file.text()) });
+      });
+      target.postMessage({ source: 'motion-scribe', id: 44, method: 'export', args: ['motion-json'] }, app);
+    });
+  }, app);
+  expect(exported).toMatchObject({ name: 'motionscribe-5.motion.json', doc: { caption: 'a person sits down' } });
 
   // A frame of an allowed origin that is not the embed's parent is ignored.
   const sibling = page.frames().find((f) => f.url().endsWith('/sibling.html'))!;
@@ -198,9 +222,15 @@ test('loading="lazy": no model bytes until the element nears the viewport', asyn
   await page.waitForTimeout(2_000);
   expect(requests.filter((u) => u.startsWith(`${app}/models/`))).toEqual([]);
   await expect(page.locator('motion-scribe [part="status"]')).toHaveText('Waiting to load the models');
-  await page.locator('motion-scribe').scrollIntoViewIfNeeded();
+  // The poster stands in until the first motion is drawn.
+  const poster = page.locator('motion-scribe [part="poster"]');
+  await expect(poster).toBeVisible();
+  await poster.scrollIntoViewIfNeeded();
+  await expect(poster).toHaveAttribute('src', `${site}/poster.svg`);
   await page.waitForFunction(() => document.querySelector('motion-scribe')!.motion !== null, null, { timeout: 120_000 });
   expect(requests.some((u) => u.startsWith(`${app}/models/fixtures/`))).toBe(true);
+  await expect(poster).toBeHidden();
+  await expectDrawn(page.locator('motion-scribe canvas'));
 });
 
 test('on a cross-origin isolated page (the app\'s demo page) the engine runs on more than one thread, without the one-thread note', async ({ page }) => {
@@ -250,4 +280,32 @@ test('what goes wrong is shown in the element and sent as an error event with a 
   const typeOf = (id: string) => log.find((e) => e.from === id)?.detail.type;
   expect([typeOf('no-bundle'), typeOf('bad-seed'), typeOf('no-generator'), typeOf('idle')]).toEqual(['manifest', 'attribute', 'request', 'text']);
   for (const id of ['no-bundle', 'bad-seed', 'no-generator', 'idle']) await expect(errorOf(id)).toBeVisible();
+});
+
+test('on a cross-origin isolated third-party page the widget runs on several threads too', async ({ page, baseURL }) => {
+  const { site } = origins(baseURL);
+  const consoleLines: string[] = [];
+  page.on('console', (m) => consoleLines.push(m.text()));
+  await page.addInitScript(() => {
+    const log: { type: string; detail: unknown }[] = [];
+    (window as unknown as { widgetLog: typeof log }).widgetLog = log;
+    for (const type of ['load', 'generated', 'error']) {
+      document.addEventListener(type, (e) => {
+        if ((e.target as Element).localName === 'motion-scribe') log.push({ type, detail: (e as CustomEvent).detail });
+      }, true);
+    }
+  });
+  await page.goto(`${site}/isolated.html`);
+  expect(await page.evaluate(() => crossOriginIsolated)).toBe(true);
+  const readLog = () => page.evaluate(() => (window as unknown as { widgetLog: { type: string; detail: { threads?: number } }[] }).widgetLog);
+  await expect.poll(async () => {
+    const log = await readLog();
+    const failed = log.find((e) => e.type === 'error');
+    if (failed) throw new Error(JSON.stringify(failed.detail));
+    return log.some((e) => e.type === 'generated');
+  }, { timeout: 120_000 }).toBe(true);
+  const cores = await page.evaluate(() => navigator.hardwareConcurrency);
+  expect((await readLog()).find((e) => e.type === 'load')!.detail.threads).toBe(Math.min(4, cores));
+  await expectDrawn(page.locator('motion-scribe canvas'));
+  expect(consoleLines.filter((l) => l.includes('not cross-origin isolated'))).toEqual([]);
 });
