@@ -59,6 +59,13 @@ describe('engine.chain on the fixture bundle', () => {
     });
   });
 
+  it('an autoregressive generator takes a chain of one plain segment, as a plain generation', async () => {
+    const chained = await engine.chain({ generator: 'ar_conv2d', seed: 6, segments: [{ text: 'a person bows', seconds: 1.6 }] });
+    const single = await engine.generate({ generator: 'ar_conv2d', text: 'a person bows', seconds: 1.6, seed: 6 });
+    expect(Array.from(chained.tokens)).toEqual(Array.from(single.tokens));
+    expect(chained.composition!.segments).toEqual([{ text: 'a person bows', seconds: 1.6, startStep: 0, endStep: 8, startFrame: 0, endFrame: 32, seed: 6 }]);
+  });
+
   it('composition: the base from seed s, then the part columns inpainted under the part prompt with seed s+1', async () => {
     const chained = await engine.chain({
       ...settings, seed: 7, segments: [{ text: 'a person walks forward', seconds: 3, part: { text: 'waving the right hand', parts: ['right arm'] } }],
@@ -108,9 +115,11 @@ describe('engine.chain on the fixture bundle', () => {
   it('refuses what it cannot do, naming the limit, before running a model', async () => {
     const seg = { text: 'walk', seconds: 1 as const };
     const refused = (req: ChainRequest) => engine.chain(req).catch((e: Error) => e);
-    let err = await refused({ generator: 'ar_conv2d', seed: 1, segments: [seg] });
+    let err = await refused({ generator: 'ar_conv2d', seed: 1, segments: [seg, seg] });
     expect(err).toBeInstanceOf(GenerateRequestError);
-    expect((err as Error).message).toBe('Chaining and composing need a masked generator; "ar_conv2d" is autoregressive');
+    expect((err as Error).message).toBe('Chaining and composing need a masked generator; "ar_conv2d" is autoregressive (continue its motion with a prefix instead)');
+    err = await refused({ generator: 'ar_conv2d', seed: 1, segments: [{ ...seg, part: { text: 'wave', parts: ['right arm'] } }] });
+    expect((err as Error).message).toMatch(/^Chaining and composing need a masked generator/);
     err = await refused({ ...settings, seed: 1, segments: Array.from({ length: CHAIN.max_segments + 1 }, () => seg) });
     expect((err as Error).message).toBe(`A chain has at most ${CHAIN.max_segments} segments; this one has ${CHAIN.max_segments + 1}`);
     err = await refused({ ...settings, seed: 1, segments: [] });

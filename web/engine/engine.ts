@@ -194,7 +194,18 @@ export class Engine {
     const start = now();
     const spec = this.generatorSpec(req.generator);
     if (spec.kind !== 'masked') {
-      throw new GenerateRequestError(`Chaining and composing need a masked generator; "${spec.id}" is autoregressive`);
+      const [only, ...rest] = req.segments;
+      if (rest.length > 0 || only?.part) {
+        throw new GenerateRequestError(`Chaining and composing need a masked generator; "${spec.id}" is autoregressive (continue its motion with a prefix instead)`);
+      }
+      // One segment without a part is a plain generation (seed s), as editing.py has it for any generator.
+      if (only) {
+        const { segments: _segments, ...settings } = req;
+        const plain = await this.generate({ ...settings, text: only.text, seconds: only.seconds }, onProgress);
+        const steps = plain.tokens.length / plain.columns;
+        const frames = plain.frameCount;
+        return { ...plain, composition: { segments: [{ text: only.text, seconds: only.seconds, startStep: 0, endStep: steps, startFrame: 0, endFrame: frames, seed: plain.seed }], seams: [] } };
+      }
     }
     if (!Number.isInteger(req.seed)) throw new GenerateRequestError(`Seed must be a whole number, got ${req.seed}`);
     const n = req.segments.length;
