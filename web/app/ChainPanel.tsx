@@ -69,7 +69,7 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
       <p className="muted small">
         The prompt splits into segments at "then", "after that", "next", commas and numbered steps, and a segment into
         a base and a body-part prompt at "while"; edit them here. Each segment is generated, then the seams between
-        them are in-betweened.
+        them are in-betweened. (Generate above makes one motion from the whole prompt.)
       </p>
       {!masked && <p className="unavailable" data-testid="chain-unavailable">{CHAIN_UNAVAILABLE}</p>}
       <ol className="chain-segments">
