@@ -246,3 +246,42 @@ def test_cgspeed_and_namespaced_mixamo_skeletons_build(tmp_path):
     assert index["rejected"] == []
     rigs = {c["id"]: c["rig"] for c in index["clips"] if not c["mirror"]}
     assert rigs == {"01_01": "cmu", "Take 7": "mixamo"}
+
+
+def _json_values():
+    from hypothesis import strategies as st
+    scalars = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=12)
+    fields = st.sampled_from(["file", "captions", "content", "style", "mood"])
+    return st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(fields | st.text(max_size=5), inner, max_size=5),
+                        max_leaves=12)
+
+
+def test_any_captions_file_gives_rows_or_a_clear_error(tmp_path_factory):
+    """Hypothesis: arbitrary JSON values and CSV text either read as rows or raise CaptionsFileError."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    folder = tmp_path_factory.mktemp("caps")
+
+    def check(name: str, text: str) -> None:
+        p = folder / name
+        p.write_text(text, encoding="utf-8")
+        try:
+            rows = read_captions_file(p)
+        except CaptionsFileError as exc:
+            assert str(exc) and len(str(exc).splitlines()[0]) < 400
+            return
+        for label in rows.values():
+            assert label.captions or label.content
+
+    @settings(max_examples=300, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+    @given(_json_values())
+    def json_files(value):
+        check("c.json", json.dumps(value))
+
+    @settings(max_examples=300, derandomize=True)
+    @given(st.lists(st.lists(st.text(alphabet=st.characters(blacklist_categories=("Cs",)), max_size=8), max_size=5), max_size=6))
+    def csv_files(cells):
+        check("c.csv", "file,captions,content,style\n" + "\n".join(",".join(r) for r in cells))
+
+    json_files()
+    csv_files()

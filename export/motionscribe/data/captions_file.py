@@ -55,7 +55,7 @@ def _row(raw: object, where: str) -> tuple[str | None, ClipLabel | None, list[st
     file, err = _text(raw.get("file"), "file")
     if err:
         problems.append(f"{where}: {err}")
-    elif file is None:
+    elif file is None or not _key(file):
         problems.append(f'{where}: "file" is empty')
     content, err = _text(raw.get("content"), "content")
     if err:
