@@ -97,3 +97,47 @@ test('a browser without WebAssembly is told why the models cannot load', async (
   await page.getByLabel('Describe a motion').fill('still editable');
   await expect(page.getByLabel('Describe a motion')).toHaveValue('still editable');
 });
+
+test('a damaged generator file is named, and the bundle\'s other generator still generates', async ({ page }) => {
+  // Same size, one byte changed: the load's size check passes, the sha256 check when the graph loads does not.
+  await page.route(MASKED_ONNX, async (route) => {
+    if (route.request().method() !== 'GET') return route.continue();
+    const response = await route.fetch();
+    const body = Buffer.from(await response.body());
+    body[body.length >> 1] ^= 0xff;
+    await route.fulfill({ response, body });
+  });
+  await ready(page);
+  await fillMaskedForm(page, 'a person waves');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const error = page.getByTestId('error');
+  await expect(error).toContainText('A model could not be loaded');
+  await expect(error).toContainText('"generator_masked_joint2d.onnx" has sha256');
+  await expect(error).toContainText('the file is damaged or from another bundle version');
+
+  await page.getByLabel('Generator').selectOption('ar_conv2d');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  await expect(done.or(error)).toBeVisible({ timeout: 90_000 });
+  await expect(done).toBeVisible();
+});
+
+test('a broken motion file is refused with its reason, and the motion on screen stays', async ({ page }) => {
+  await ready(page);
+  await page.getByLabel('Describe a motion').fill('a person bows');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible({ timeout: 90_000 });
+  const generated = page.getByTestId('generated');
+  const digest = await generated.getAttribute('data-digest');
+
+  const open = page.getByLabel('Open a motion or keypoint file');
+  for (const [name, body, reason] of [
+    ['pose.json', '{"version":1.3,"people":[]}', 'None of the 1 frames has a joint in it'],
+    ['clip.json', JSON.stringify({ fps: 20, frames: [Array(18).fill([1e39, 0])] }), 'frames[0][0] (nose) must be [x, y] with two finite numbers'],
+    ['poses.zip', 'PK\u0003\u0004 not really a zip', 'poses.zip is not a readable zip file'],
+  ] as const) {
+    await open.setInputFiles({ name, mimeType: 'application/octet-stream', buffer: Buffer.from(body) });
+    await expect(page.getByTestId('error')).toContainText(`Could not open ${name}: ${reason}`);
+    await expect(generated).toHaveAttribute('data-digest', digest!);
+  }
+});
