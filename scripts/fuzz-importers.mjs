@@ -30,10 +30,13 @@ try {
 
   // One row per importer: its fuzzed inputs, and the replayed regressions kept apart (they are chosen, not drawn).
   const MODULES = {
-    'motion JSON': 'web/app/motionFile.ts', 'clip JSON': 'web/app/motionFile.ts',
-    'OpenPose JSON': 'web/import/keypoints.ts via motionFile.ts', 'ControlNet JSON': 'web/import/keypoints.ts via motionFile.ts',
-    'ComfyUI JSON': 'web/import/keypoints.ts via motionFile.ts', zip: 'web/app/motionFile.ts (fflate)',
-    'huge inputs': 'web/app/motionFile.ts, every format', BVH: 'export/motionscribe/data/bvh.py', 'BVH (huge)': 'export/motionscribe/data/bvh.py',
+    browser: {
+      'motion JSON': 'web/app/motionFile.ts', 'clip JSON': 'web/app/motionFile.ts',
+      'OpenPose JSON': 'web/import/keypoints.ts via motionFile.ts', 'ControlNet JSON': 'web/import/keypoints.ts via motionFile.ts',
+      'ComfyUI JSON': 'web/import/keypoints.ts via motionFile.ts', zip: 'web/app/motionFile.ts (fflate)',
+      BVH: 'web/import/bvh.ts via motionFile.ts', 'huge inputs': 'web/app/motionFile.ts, every format',
+    },
+    python: { BVH: 'export/motionscribe/data/bvh.py', 'BVH (huge)': 'export/motionscribe/data/bvh.py' },
   };
   const rows = [];
   for (const [side, counts, library, found] of [
@@ -44,7 +47,7 @@ try {
       const fixed = found.filter((r) => r.importer === importer);
       const replayed = counts[`${importer} (regressions)`];
       rows.push({
-        side, importer, module: MODULES[importer] ?? '', library, inputs: c.inputs, accepted: c.accepted, refused: c.refused,
+        side, importer, module: MODULES[side][importer] ?? '', library, inputs: c.inputs, accepted: c.accepted, refused: c.refused,
         failures_found_and_fixed: fixed.length, found: fixed.map((r) => r.name), regressions_replayed: replayed?.inputs ?? 0,
       });
     }

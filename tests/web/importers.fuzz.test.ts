@@ -264,6 +264,32 @@ describe('importers keep their contract on broken input (fast-check)', () => {
     await files('huge inputs', [{ name: 'big.json', bytes: new Uint8Array(33 * 1024 * 1024) }]);
   });
 
+  it('BVH files (web/import/bvh.ts, opened as the app opens them)', async () => {
+    const golden: { cases: { bvh: string }[] } = JSON.parse(readFileSync(path.resolve(__dirname, '../fixtures/golden/bvh_import.json'), 'utf8'));
+    const bases = golden.cases.map((c) => c.bvh);
+    const NASTY = ['nan', 'NaN', 'inf', '-Infinity', '1e999', '1e308', '-1e300', '1e39', '9'.repeat(400), 'abc', '', '{', '}', 'ROOT',
+      'JOINT', 'End', 'Site', 'OFFSET', 'CHANNELS', 'MOTION', 'Frames:', 'Frame Time:', '0', '-1', '1e-320', '0.0000001', '99999999', 'Xrotation'];
+    const tokenEdit = fc.record({ at: fc.nat(), how: fc.constantFrom('swap', 'swap', 'number', 'delete', 'repeat'),
+      value: fc.oneof(fc.constantFrom(...NASTY), fc.string({ maxLength: 6 }), plausible.map(String)) });
+    const brokenBvh = fc.oneof(
+      { weight: 5, arbitrary: fc.record({ base: fc.constantFrom(...bases), edits: fc.array(tokenEdit, { minLength: 1, maxLength: 5 }) }).map(({ base, edits }) => {
+        const tokens = base.split(/(\s+)/);
+        const words = tokens.map((t, i) => (/\S/.test(t) ? i : -1)).filter((i) => i >= 0);
+        const numbers = words.filter((i) => /^-?[0-9.]+(e-?[0-9]+)?$/i.test(tokens[i]));
+        for (const e of edits) {
+          const i = (e.how === 'number' ? numbers : words)[e.at % (e.how === 'number' ? numbers : words).length];
+          if (e.how === 'delete') tokens[i] = '';
+          else if (e.how === 'repeat') tokens[i] = `${tokens[i]} ${tokens[i]}`;
+          else tokens[i] = e.value;
+        }
+        return tokens.join('');
+      }) },
+      { weight: 2, arbitrary: fc.record({ base: fc.constantFrom(...bases), at: fc.nat() }).map(({ base, at }) => base.slice(0, at % base.length)) },
+      { weight: 1, arbitrary: fc.string({ maxLength: 300 }) },
+    );
+    await fc.assert(fc.asyncProperty(brokenBvh, (t) => files('BVH', [{ name: 'clip.bvh', bytes: t }])), params(9));
+  });
+
   it.each(REGRESSIONS.map((r) => [r.importer, r.name, r] as const))('regression (%s): %s', async (importer, _, r) => {
     const fs = r.files.map((f) => ({ name: f.name, bytes: f.base64 !== undefined ? Buffer.from(f.base64, 'base64') : f.text! }));
     if (r.via === 'parseMotionFile') await text(`${importer} (regressions)`, fs[0].bytes as string);
