@@ -35,6 +35,7 @@ try {
       'OpenPose JSON': 'web/import/keypoints.ts via motionFile.ts', 'ControlNet JSON': 'web/import/keypoints.ts via motionFile.ts',
       'ComfyUI JSON': 'web/import/keypoints.ts via motionFile.ts', zip: 'web/app/motionFile.ts (fflate)',
       BVH: 'web/import/bvh.ts via motionFile.ts', 'huge inputs': 'web/app/motionFile.ts, every format',
+      'kept form': 'web/app/settings.ts readDraft (sessionStorage)',
     },
     python: { BVH: 'export/motionscribe/data/bvh.py', 'BVH (huge)': 'export/motionscribe/data/bvh.py' },
   };

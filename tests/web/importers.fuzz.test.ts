@@ -13,6 +13,7 @@ import path from 'node:path';
 import fc from 'fast-check';
 import { afterAll, describe, expect, it } from 'vitest';
 import { makeMotion } from '../../web/app/motion';
+import { readDraft, saveDraft, type FormValues } from '../../web/app/settings';
 import { MAX_FILE_FRAMES, MAX_FPS, MotionFileError, parseMotionFile, readMotionFiles, type MotionFile } from '../../web/app/motionFile';
 import { VALUES_PER_FRAME } from '../../web/contracts/skeleton';
 import { PRESETS, frameMotion } from '../../web/export/framing';
@@ -288,6 +289,26 @@ describe('importers keep their contract on broken input (fast-check)', () => {
       { weight: 1, arbitrary: fc.string({ maxLength: 300 }) },
     );
     await fc.assert(fc.asyncProperty(brokenBvh, (t) => files('BVH', [{ name: 'clip.bvh', bytes: t }])), params(9));
+  });
+
+  it('the form kept in sessionStorage across a reload (web/app/settings.ts readDraft)', () => {
+    const FORM: FormValues = { text: 'a person waves', generator: 'ar_conv2d', duration: 'seconds', seconds: 3, seed: 7,
+      temperature: 1, topK: 0, topP: 0.95, guidance: 3, steps: 10 };
+    const storage = (item: string | null) => ({ getItem: () => item, setItem: () => {} }) as unknown as Storage;
+    fc.assert(fc.property(fc.oneof(brokenText(FORM), fc.constant(null)), (kept) => {
+      const c = (counts['kept form'] ??= { inputs: 0, accepted: 0, refused: 0 });
+      c.inputs += 1;
+      const draft = readDraft(storage(kept)); // never throws: a draft another version wrote is simply not used
+      if (draft === null) return void (c.refused += 1);
+      expect(typeof draft.text).toBe('string');
+      expect(draft.generator).not.toBe('');
+      expect(['auto', 'seconds']).toContain(draft.duration);
+      for (const k of ['seconds', 'seed', 'temperature', 'topK', 'topP', 'guidance', 'steps'] as const) expect(typeof draft[k]).toBe('number');
+      c.accepted += 1;
+    }), params(10));
+    let saved = '';
+    saveDraft(FORM, { setItem: (_: string, v: string) => { saved = v; } } as unknown as Storage);
+    expect(readDraft(storage(saved))).toEqual(FORM);
   });
 
   it.each(REGRESSIONS.map((r) => [r.importer, r.name, r] as const))('regression (%s): %s', async (importer, _, r) => {
