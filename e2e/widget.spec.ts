@@ -277,9 +277,13 @@ test('what goes wrong is shown in the element and sent as an error event with a 
   await expect(errorOf('idle')).toHaveText('Type a description of the motion first.');
 
   const log = await logOf(page);
-  const typeOf = (id: string) => log.find((e) => e.from === id)?.detail.type;
-  expect([typeOf('no-bundle'), typeOf('bad-seed'), typeOf('no-generator'), typeOf('idle')]).toEqual(['manifest', 'attribute', 'request', 'text']);
+  // One error event each, with its type.
+  const typesOf = (id: string) => log.filter((e) => e.from === id).map((e) => e.detail.type);
+  expect(['no-bundle', 'bad-seed', 'no-generator', 'idle'].map(typesOf)).toEqual([['manifest'], ['attribute'], ['request'], ['text']]);
   for (const id of ['no-bundle', 'bad-seed', 'no-generator', 'idle']) await expect(errorOf(id)).toBeVisible();
+  // A corrected attribute takes its message away.
+  await page.locator('#bad-seed').evaluate((el) => el.setAttribute('seed', '2'));
+  await expect(errorOf('bad-seed')).toBeHidden();
 });
 
 test('on a cross-origin isolated third-party page the widget runs on several threads too', async ({ page, baseURL }) => {

@@ -100,8 +100,10 @@ export class MotionScribeElement extends HTMLElement {
       (this.options as unknown as Record<string, unknown>)[property] = parseAttribute(property, value);
     } catch (err) {
       this.fail(err);
+      this.parts.error.dataset.attribute = name;
       return;
     }
+    if (this.parts.error.dataset.attribute === name) this.clearError();
     switch (property) {
       case 'controls': this.parts.controls.hidden = !this.options.controls; break;
       case 'poster': this.showPoster(); break;
@@ -184,9 +186,9 @@ export class MotionScribeElement extends HTMLElement {
   /** Generates a motion (options over the element's attributes), shows it and resolves to it. */
   async generate(options: GenerateOptions = {}): Promise<WidgetMotion> {
     const id = ++this.generation;
+    this.visibility?.disconnect();
+    const engine = await this.ensureEngine(); // a failed load is shown and announced there, once
     try {
-      this.visibility?.disconnect();
-      const engine = await this.ensureEngine();
       const request = buildRequest(options, this.options, engine.manifest.generators);
       this.setStatus('Generating…');
       this.clearError();
@@ -343,6 +345,8 @@ export class MotionScribeElement extends HTMLElement {
   private clearError(): void {
     this.parts.error.hidden = true;
     this.parts.error.textContent = '';
+    delete this.parts.error.dataset.type;
+    delete this.parts.error.dataset.attribute;
   }
 
   private fail(err: unknown, during: 'load' | 'generate' = 'generate'): void {
@@ -354,6 +358,7 @@ export class MotionScribeElement extends HTMLElement {
     this.parts.error.textContent = detail.message;
     this.parts.error.hidden = false;
     this.parts.error.dataset.type = detail.type;
+    delete this.parts.error.dataset.attribute;
     this.emit('error', detail);
   }
 
