@@ -105,6 +105,15 @@ test('two elements and an iframe embed on a third-party page with `* { all: unse
   await expect(page.locator('#second [part="controls"]')).toBeHidden();
   await expect(page.locator('#first canvas')).toHaveAttribute('data-view', 'pose-map');
 
+  // The controls: the button pauses (a pause event) and plays again.
+  const button = page.locator('#first [part="play-button"]');
+  await expect(button).toHaveAttribute('aria-label', 'Pause');
+  await button.click();
+  await expect(button).toHaveAttribute('aria-label', 'Play');
+  expect((await logOf(page)).filter((e) => e.from === 'first' && e.type === 'pause')).toHaveLength(1);
+  await button.click();
+  await expect.poll(async () => (await logOf(page)).filter((e) => e.from === 'first' && e.type === 'play').length).toBe(2);
+
   // Playback API on the element.
   const state = await page.locator('#first').evaluate(async (el: HTMLElementTagNameMap['motion-scribe']) => {
     el.pause();
@@ -281,6 +290,20 @@ test('what goes wrong is shown in the element and sent as an error event with a 
   const typesOf = (id: string) => log.filter((e) => e.from === id).map((e) => e.detail.type);
   expect(['no-bundle', 'bad-seed', 'no-generator', 'idle'].map(typesOf)).toEqual([['manifest'], ['attribute'], ['request'], ['text']]);
   for (const id of ['no-bundle', 'bad-seed', 'no-generator', 'idle']) await expect(errorOf(id)).toBeVisible();
+  // Properties mirror the attributes in kebab-case, and refuse what the attribute would.
+  const reflected = await page.locator('#idle').evaluate((el: HTMLElementTagNameMap['motion-scribe']) => {
+    el.timeScale = 2;
+    el.loop = true;
+    el.view = 'pose-map';
+    const set = { timeScale: el.getAttribute('time-scale'), loop: el.getAttribute('loop'), view: el.getAttribute('view') };
+    el.loop = false;
+    el.setAttribute('wasm-base', '/ort/');
+    let refused = '';
+    try { el.seed = 1.5; } catch (e) { refused = (e as Error).message; }
+    return { set, loopAfter: el.hasAttribute('loop'), wasmBase: el.wasmBase, refused, seed: el.getAttribute('seed') };
+  });
+  expect(reflected).toEqual({ set: { timeScale: '2', loop: '', view: 'pose-map' }, loopAfter: false, wasmBase: '/ort/',
+    refused: 'seed must be a whole number, got "1.5"', seed: null });
   // A corrected attribute takes its message away.
   await page.locator('#bad-seed').evaluate((el) => el.setAttribute('seed', '2'));
   await expect(errorOf('bad-seed')).toBeHidden();
