@@ -103,6 +103,12 @@ test('"walk while waving the right hand" makes a base row and a part row; the ba
   await expect(rows.nth(0)).toContainText('base prompt: right leg, head, torso, left arm, left leg');
   await expect(rows.nth(1)).toContainText('part prompt: right arm');
   await expect(rows.nth(1).getByTestId('timeline-segment')).toHaveText('waving the right hand (right arm)');
+  // A click on the part row selects its steps and columns in the editor.
+  const panel = page.getByTestId('edit-panel');
+  await rows.nth(1).getByTestId('timeline-segment').click();
+  await expect(panel.getByLabel('right arm')).toBeChecked();
+  await expect(panel.getByLabel('left arm')).not.toBeChecked();
+  await expect(panel.getByLabel('Edit to step')).toHaveValue('10');
   const composed = await tokens(page);
   expect(composed).toHaveLength(base.length);
   let armChanged = 0;
@@ -208,6 +214,13 @@ test('a chain past max_tokens is edited in a window: the selection changes, ever
   const panel = page.getByTestId('edit-panel');
   const before = await tokens(page);
   expect(before).toHaveLength(60 * C); // past the fixture's 49 max_tokens
+  // A click on a segment selects its steps; on a seam, the seam's.
+  await page.getByTestId('composition-timeline').getByRole('button', { name: 'run' }).click();
+  await expect(panel.getByLabel('Edit from step')).toHaveValue('30');
+  await expect(panel.getByLabel('Edit to step')).toHaveValue('60');
+  await page.getByTestId('composition-timeline').getByRole('button', { name: 'Seam 1' }).click();
+  await expect(panel.getByLabel('Edit from step')).toHaveValue('28');
+  await expect(panel.getByLabel('Edit to step')).toHaveValue('32');
   await panel.getByLabel('Edit from step').fill('50');
   await panel.getByLabel('Edit to step').fill('58');
   await panel.getByLabel('head').check();

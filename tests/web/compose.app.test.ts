@@ -62,6 +62,7 @@ describe('timeline rows', () => {
     const rows = timelineRows(c, NAMES);
     expect(rows.map((r) => r.label)).toEqual(['base prompt: right leg, head, torso, left arm, left leg', 'part prompt: right arm']);
     expect(rows[1].blocks[0].label).toBe('waving the right hand (right arm)');
+    expect(rows.map((r) => r.blocks.map((b) => [b.startStep, b.endStep, b.columns]))).toEqual([[[0, 10, []]], [[0, 10, [1]]]]);
   });
 });
 

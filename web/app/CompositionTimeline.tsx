@@ -1,10 +1,13 @@
 // The timeline of a chained or composed motion, under the player: a row of segments (their base prompts),
-// a row of part prompts when a segment composes, and the seams marked over both.
+// a row of part prompts when a segment composes, and the seams marked over both. A click on a segment or a
+// seam selects its steps for editing.
 import type { Composition } from '../engine/api';
 import { timelineRows } from './chain';
 
-export function CompositionTimeline({ composition, columnNames, frameCount }: {
+export function CompositionTimeline({ composition, columnNames, frameCount, onSelect }: {
   composition: Composition; columnNames: readonly string[]; frameCount: number;
+  /** Selects token steps [start, end) (a segment's or a seam's) in the editor. */
+  onSelect?: (start: number, end: number, columns: readonly number[]) => void;
 }) {
   const pct = (frame: number) => `${(100 * frame) / frameCount}%`;
   const rows = timelineRows(composition, columnNames);
@@ -15,15 +18,17 @@ export function CompositionTimeline({ composition, columnNames, frameCount }: {
           <span className="timeline-label muted small">{row.label}</span>
           <div className="timeline-track">
             {row.blocks.map((b, i) => (
-              <div key={i} className="timeline-block" data-testid="timeline-segment" title={b.title}
-                data-start-frame={b.startFrame} data-end-frame={b.endFrame}
+              <button type="button" key={i} className="timeline-block" data-testid="timeline-segment" title={`${b.title}: click to select it`}
+                data-start-frame={b.startFrame} data-end-frame={b.endFrame} disabled={!onSelect}
+                onClick={() => onSelect?.(b.startStep, b.endStep, b.columns)}
                 style={{ left: pct(b.startFrame), width: pct(b.endFrame - b.startFrame) }}>
-                <span>{b.label}</span>
-              </div>
+                {b.label}
+              </button>
             ))}
             {composition.seams.map((s, j) => (
-              <div key={`seam-${j}`} className="timeline-seam" data-testid="timeline-seam"
-                title={`Seam ${j + 1}: frames ${s.startFrame}-${s.endFrame - 1} in-betweened (seed ${s.seed})`}
+              <button type="button" key={`seam-${j}`} className="timeline-seam" data-testid="timeline-seam" disabled={!onSelect}
+                aria-label={`Seam ${j + 1}`} title={`Seam ${j + 1}: frames ${s.startFrame}-${s.endFrame - 1} in-betweened (seed ${s.seed}): click to select it`}
+                onClick={() => onSelect?.(s.startStep, s.endStep, [])}
                 style={{ left: pct(s.startFrame), width: pct(Math.max(1, s.endFrame - s.startFrame)) }} />
             ))}
           </div>

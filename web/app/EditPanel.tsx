@@ -184,7 +184,10 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
     <section className="edit-panel" data-testid="edit-panel" data-tokens={Array.from(result.tokens).join(',')}
       data-columns={C} data-edit-index={stack.index} data-generator-kind={spec.kind}>
       <h2>Edit</h2>
-      {result.composition && <CompositionTimeline composition={result.composition} columnNames={names} frameCount={result.frameCount} />}
+      {result.composition && (
+        <CompositionTimeline composition={result.composition} columnNames={names} frameCount={result.frameCount}
+          onSelect={masked ? (from, to, cols) => { setStart(from); setEnd(to); setColumns([...cols]); } : undefined} />
+      )}
       <div className="edit-timeline" data-testid="edit-timeline" aria-hidden="true">
         <div className="edit-selection" style={{ left: pct(lo * downsample), width: pct(((masked ? hi : timeSteps) - lo) * downsample) }} />
         {changed && (

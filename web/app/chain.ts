@@ -53,7 +53,11 @@ export function move<T>(list: readonly T[], from: number, to: number): T[] {
   return out;
 }
 
-export interface TimelineBlock { startFrame: number; endFrame: number; label: string; title: string }
+export interface TimelineBlock {
+  startFrame: number; endFrame: number; startStep: number; endStep: number; label: string; title: string;
+  /** The token-map columns it holds: [] = every column. */
+  columns: number[];
+}
 export interface TimelineRow { kind: 'base' | 'part'; label: string; blocks: TimelineBlock[] }
 
 /**
@@ -68,7 +72,7 @@ export function timelineRows(composition: Composition, columnNames: readonly str
     kind: 'base',
     label: partColumns.size ? `base prompt: ${baseColumns.join(', ')}` : 'prompt',
     blocks: composition.segments.map((s, i) => ({
-      startFrame: s.startFrame, endFrame: s.endFrame, label: s.text,
+      startFrame: s.startFrame, endFrame: s.endFrame, startStep: s.startStep, endStep: s.endStep, columns: [], label: s.text,
       title: `Segment ${i + 1}: "${s.text}", ${range(s)}, seed ${s.seed}`,
     })),
   }];
@@ -77,7 +81,7 @@ export function timelineRows(composition: Composition, columnNames: readonly str
       kind: 'part',
       label: `part prompt: ${columnNames.filter((_, c) => partColumns.has(c)).join(', ')}`,
       blocks: composition.segments.flatMap((s, i) => (s.part ? [{
-        startFrame: s.startFrame, endFrame: s.endFrame, label: `${s.part.text} (${s.part.parts.join(', ')})`,
+        startFrame: s.startFrame, endFrame: s.endFrame, startStep: s.startStep, endStep: s.endStep, columns: [...s.part.columns], label: `${s.part.text} (${s.part.parts.join(', ')})`,
         title: `Segment ${i + 1} part: "${s.part.text}" on ${s.part.parts.join(', ')}, ${range(s)}, seed ${s.part.seed}`,
       }] : [])),
     });
