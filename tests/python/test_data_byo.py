@@ -285,3 +285,20 @@ def test_any_captions_file_gives_rows_or_a_clear_error(tmp_path_factory):
 
     json_files()
     csv_files()
+
+
+def test_card_copy_only_for_a_full_bandai_build_whose_data_changed(tmp_path):
+    from motionscribe.data.build import copy_card
+    out = tmp_path / "out"
+    out.mkdir()
+    card = "# Dataset card: x\n\n| build | 24.1 s from `x` (3 BVH files seen) |\n| rows | 3 |\n"
+    (out / "CARD.md").write_text(card)
+    dest = tmp_path / "docs" / "dataset-card.md"
+    cfg = {"card_copy": str(dest)}  # absolute: REPO_ROOT / it is itself
+    assert copy_card({"bandai_release": False}, out, cfg, None) is None and not dest.exists()
+    assert copy_card({"bandai_release": True}, out, cfg, 10) is None and not dest.exists()  # --limit
+    assert copy_card({"bandai_release": True}, out, cfg, None) == dest and dest.read_text() == card
+    (out / "CARD.md").write_text(card.replace("24.1", "30.5"))
+    assert copy_card({"bandai_release": True}, out, cfg, None) is None and dest.read_text() == card
+    (out / "CARD.md").write_text(card.replace("| 3 |", "| 4 |"))
+    assert copy_card({"bandai_release": True}, out, cfg, None) == dest and "| 4 |" in dest.read_text()

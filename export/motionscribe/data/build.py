@@ -49,7 +49,7 @@ class BuildError(ValueError):
 def source_name(source: str | Path) -> str:
     """A source's name without archive or .bvh suffixes, for the dataset column of your own clips."""
     name = Path(source).name
-    for suffix in (".xz", ".gz", ".bz2", ".tar", ".zip", ".bvh", ".BVH"):
+    for suffix in (".xz", ".gz", ".bz2", ".tar", ".zip", ".bvh"):
         name = name[: -len(suffix)] if name.lower().endswith(suffix.lower()) and len(name) > len(suffix) else name
     return name or "clips"
 
