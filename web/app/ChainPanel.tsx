@@ -82,7 +82,7 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
               </label>
               <label className="field grow">
                 <span>while (body-part prompt, optional)</span>
-                <input type="text" value={d.part} aria-label={`Segment ${i + 1} part prompt`} placeholder="waving the right hand"
+                <input type="text" value={d.part} aria-label={`Segment ${i + 1} part prompt`} placeholder="e.g. waving the right hand"
                   onChange={(e) => update(i, withPartText(d, e.target.value))} />
               </label>
               <label className="field">
