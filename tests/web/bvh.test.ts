@@ -8,7 +8,9 @@ import fc from 'fast-check';
 import { describe, expect, it } from 'vitest';
 import { MotionFileError, readMotionFiles } from '../../web/app/motionFile';
 import { VALUES_PER_FRAME } from '../../web/contracts/skeleton';
-import { BvhError, MAX_SOURCE_FRAMES, bvhToMotion, nearestRotation, parseBvh } from '../../web/import/bvh';
+import {
+  BvhError, MAX_FRAME_TIME, MAX_MAGNITUDE, MAX_SOURCE_FRAMES, MIN_FRAME_TIME, bvhToMotion, nearestRotation, parseBvh,
+} from '../../web/import/bvh';
 import { BUILTIN_RIG_MAPS, RigMapError, rigMapFromJson } from '../../web/import/rigMap';
 
 interface GoldenCase { name: string; rig: string; source_fps: number; fps: number; bvh: string; frames: number[][][] }
@@ -116,6 +118,15 @@ describe('malformed BVH', () => {
       for (const [i, w] of edits) t[i] = /\s/.test(t[i]) ? t[i] : w;
       check(t.join(''));
     }), { seed: 2115, numRuns: 400 });
+  });
+
+  it("keeps the Python reader's limits", () => {
+    const py = readFileSync(path.resolve(__dirname, '../../export/motionscribe/data/bvh.py'), 'utf8');
+    expect(Number(/^MAX_MAGNITUDE = (\S+)$/m.exec(py)?.[1])).toBe(MAX_MAGNITUDE);
+    const [, lo, hi] = /^MIN_FRAME_TIME, MAX_FRAME_TIME = (\S+), (\S+)$/m.exec(py) ?? [];
+    expect([Number(lo), Number(hi)]).toEqual([MIN_FRAME_TIME, MAX_FRAME_TIME]);
+    expect(() => parseBvh(valid.replace(/OFFSET 0\.0000 0\.0000 0\.0000/, 'OFFSET 2e9 0 0'))).toThrow(/beyond ±1e\+9/);
+    expect(() => parseBvh(valid.replace('Frame Time: 0.0333333', 'Frame Time: 61'))).toThrow(/0.0001 to 60/);
   });
 
   it('names what is wrong', () => {

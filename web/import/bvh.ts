@@ -49,13 +49,18 @@ export interface BvhMotion {
 const AXES: Record<string, number> = { X: 0, Y: 1, Z: 2 };
 /** Source frames read at most (about 28 minutes at 120 fps): the importer holds a few numbers per frame and joint. */
 export const MAX_SOURCE_FRAMES = 200_000;
+/** The Python reader's limits (export/motionscribe/data/bvh.py, held equal by tests/web/bvh.test.ts): numbers
+ * beyond ±1e9 overflow forward kinematics, and a frame time outside 0.1 ms to 60 s is no capture. */
+export const MAX_MAGNITUDE = 1e9;
+export const MIN_FRAME_TIME = 1e-4;
+export const MAX_FRAME_TIME = 60;
 const NUMBER = /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/;
 
 function number(token: string | undefined, what: string): number {
   if (token === undefined) throw new BvhError(`HIERARCHY ends early (in ${what})`);
   if (!NUMBER.test(token)) throw new BvhError(`${what}: ${JSON.stringify(token.slice(0, 40))} is not a number`);
   const v = Number(token);
-  if (!Number.isFinite(v)) throw new BvhError(`${what}: ${token.slice(0, 40)} is out of range`);
+  if (!(Math.abs(v) <= MAX_MAGNITUDE)) throw new BvhError(`${what}: ${token.slice(0, 40)} is beyond ±${MAX_MAGNITUDE.toExponential()}`);
   return v;
 }
 
@@ -131,7 +136,9 @@ export function parseBvh(text: string): Bvh {
   if (!m) throw new BvhError("MOTION lacks 'Frames:' / 'Frame Time:'");
   const frameCount = Number(m[1]);
   const frameTime = number(m[2], 'Frame Time');
-  if (!(frameTime > 0)) throw new BvhError(`Bad Frame Time ${m[2]}: it must be above 0`);
+  if (!(frameTime >= MIN_FRAME_TIME && frameTime <= MAX_FRAME_TIME)) {
+    throw new BvhError(`Bad Frame Time ${m[2].slice(0, 20)}: seconds per frame must be ${MIN_FRAME_TIME} to ${MAX_FRAME_TIME}`);
+  }
   if (frameCount < 1) throw new BvhError('MOTION has no frames');
   if (frameCount > MAX_SOURCE_FRAMES) throw new BvhError(`MOTION has ${m[1].slice(0, 12)} frames; at most ${MAX_SOURCE_FRAMES} are read`);
   const channelCount = sk.channels.reduce((s, c) => s + c.length, 0);
