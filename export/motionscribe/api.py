@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Sequence
+import warnings
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from .requests import RequestError, check_prefix, check_prompt, check_prompt_tok
 from .manifest import validate_bundle
 from .onnx_export import session
 from .sampling import SamplerSettings
+from .understanding import Understanding, UnderstoodAs
 
 
 @dataclass
@@ -44,6 +46,13 @@ class GeneratedMotion:
     # The seconds asked for, when they fell outside 1..max_tokens tokens and were clamped to the nearest
     # (the browser clamps the same way, web/engine/duration.ts); None when the duration was kept as asked.
     clamped_from: float | None = None
+    # How the prompt was understood (motionscribe.understanding): nearest known content and style, score, and
+    # whether it is inside what the bundle was trained on; None for a bundle without an understanding file.
+    understood_as: UnderstoodAs | None = None
+
+
+class OutOfDomainWarning(UserWarning):
+    """The prompt is unlike anything the bundle was trained on (or not English); the motion is still made."""
 
 
 def token_count_for_seconds(seconds: float, fps: float, downsample: int, max_tokens: int) -> int:
@@ -64,6 +73,21 @@ class Bundle:
         if entry["file"] not in self._sessions:
             self._sessions[entry["file"]] = session(self.folder / entry["file"])
         return self._sessions[entry["file"]]
+
+    @cached_property
+    def understanding(self) -> Understanding | None:
+        """The bundle's understanding file (manifest `understanding`), None when it has none."""
+        entry = self.manifest.get("understanding")
+        if not entry:
+            return None
+        return Understanding.load(self.folder / entry["file"], self.manifest["text_encoder"]["onnx"]["sha256"])
+
+    def understand(self, text: str, sentence: np.ndarray | None = None) -> UnderstoodAs | None:
+        """How `text` is understood (nearest known content and style, in or out of domain); None without an
+        understanding file. `sentence` is the prompt's embedding when already encoded."""
+        if self.understanding is None:
+            return None
+        return self.understanding(text, self.encode_text(text).sentence[0] if sentence is None else sentence[0])
 
     @cached_property
     def _text_tokenizer(self):
@@ -199,7 +223,11 @@ class Bundle:
 
         `prefix` (autoregressive generators): keep these first codes (say a motion's tokens[:k]) and write the
         rest, as contracts/README.md's "Autoregressive prefix" says; the motion then has at least k + 1 tokens,
-        and a fixed duration must exceed k tokens."""
+        and a fixed duration must exceed k tokens.
+
+        The motion's understood_as says how the prompt was read (nearest known content and style); a prompt
+        outside what the bundle was trained on, or not in English, also warns OutOfDomainWarning (the motion is
+        still made, as in the app)."""
         gen = self.generator(generator)
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
         check_sampling(settings)
@@ -209,6 +237,10 @@ class Bundle:
         token_count, clamped_from = self.request_token_count(gen, seconds, token_count)
         if len(prefix) and gen["kind"] == "autoregressive":
             check_prefix(prefix, gen["special_tokens"]["end"], gen["max_tokens"], token_count)
-        codes = self.tokens(gen, self.encode_text(text), settings, seed, token_count, prefix=prefix)
+        encoded = self.encode_text(text)
+        understood = self.understand(text, encoded.sentence)
+        if understood is not None and not understood.in_domain:
+            warnings.warn(understood.message(self.understanding.known), OutOfDomainWarning, stacklevel=2)
+        codes = self.tokens(gen, encoded, settings, seed, token_count, prefix=prefix)
         return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings,
-                               clamped_from)
+                               clamped_from, understood)

@@ -209,6 +209,8 @@ def validate_bundle(bundle_dir: str | Path) -> dict:
             raise BundleError(f"text_encoder.tokenizer_dir lacks {name} (looked for {tokenizer_dir / name})")
         if name in sums:
             _check_file("text_encoder.tokenizer_files", tokenizer_dir / name, sums[name])
+    if "understanding" in manifest:
+        _check_file("understanding", bundle_dir / manifest["understanding"]["file"], manifest["understanding"])
     return manifest
 
 
