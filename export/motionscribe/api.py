@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from . import sampling, step_functions
+from . import provenance, sampling, step_functions
 from .requests import RequestError, check_prefix, check_prompt, check_prompt_tokens, check_sampling, check_seconds, \
     check_seed, check_token_count
 from .manifest import validate_bundle
@@ -49,6 +49,9 @@ class GeneratedMotion:
     # How the prompt was understood (motionscribe.understanding): nearest known content and style, score, and
     # whether it is inside what the bundle was trained on; None for a bundle without an understanding file.
     understood_as: UnderstoodAs | None = None
+    # What made it, in the motion file's provenance layout (motionscribe.provenance, contracts/motion.schema.json):
+    # prompt, generator, seed, duration, sampling, bundle; a prefix, chain segments and seams when there were any.
+    provenance: dict | None = None
 
 
 class OutOfDomainWarning(UserWarning):
@@ -234,7 +237,10 @@ class Bundle:
         seed = check_seed(seed)
         check_prompt(text)
         fps = float(self.manifest["motion"]["fps"])
+        exact = token_count is not None
         token_count, clamped_from = self.request_token_count(gen, seconds, token_count)
+        # the duration asked for, as provenance records it: "auto", seconds, or an exact count's seconds
+        asked = token_count * self.tokenizer(gen["tokenizer"])["downsample"] / fps if exact else seconds
         if len(prefix) and gen["kind"] == "autoregressive":
             check_prefix(prefix, gen["special_tokens"]["end"], gen["max_tokens"], token_count)
         encoded = self.encode_text(text)
@@ -242,5 +248,7 @@ class Bundle:
         if understood is not None and not understood.in_domain:
             warnings.warn(understood.message(self.understanding.known), OutOfDomainWarning, stacklevel=2)
         codes = self.tokens(gen, encoded, settings, seed, token_count, prefix=prefix)
+        made = provenance.generation_provenance(self.manifest, gen, prompt=text, seed=seed, duration=asked,
+                                                token_count=len(codes), settings=settings, prefix=prefix)
         return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings,
-                               clamped_from, understood)
+                               clamped_from, understood, made)

@@ -314,8 +314,6 @@ class ChainedMotion(GeneratedMotion):
     clamped_from is the first segment duration that was clamped (each segment's own is in `segments`)."""
     segments: tuple[SegmentResult, ...] = ()
     seams: tuple[Seam, ...] = ()
-    # What made it, in the motion file's provenance layout (motionscribe.provenance, contracts/motion.schema.json)
-    provenance: dict | None = None
 
 
 def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, seed: int,

@@ -1,6 +1,7 @@
 """What made a motion of the Python API, in the motion file's `provenance` layout (contracts/motion.schema.json;
 web/app/provenance.ts writes the same for the app): prompt, generator, seed, duration, token count, sampling,
-bundle, and for a chained or composed generation every segment (with its part) and seam."""
+bundle; for a chained or composed generation every segment (with its part) and seam; for a prefix generation
+the step it was written from."""
 from __future__ import annotations
 
 import datetime
@@ -23,17 +24,23 @@ def _duration(seconds) -> str | float:
 
 
 def generation_provenance(manifest: dict, gen: dict, *, prompt: str, seed: int, duration, token_count: int,
-                          settings) -> dict:
-    """A plain generation's provenance (source "generated", created now, this API as the app)."""
+                          settings, prefix=()) -> dict:
+    """A plain generation's provenance (source "generated", created now, this API as the app). An
+    autoregressive generation from a prefix of k codes records one edit, "resample_from" step k: the first k
+    codes were kept (from the motion it continues) and the rest written by this prompt and seed."""
     made = manifest.get("provenance", {})
     bundle = {"id": manifest["id"], "title": manifest["title"],
               **{k: made[k] for k in ("code_version", "created") if k in made}}
-    return {"source": "generated",
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "app": f"{APP} ({code_version()})", "prompt": prompt,
-            "generator": {"id": gen["id"], "title": gen["title"], "kind": gen["kind"]}, "seed": int(seed),
-            "duration": _duration(duration), "token_count": int(token_count),
-            "sampling": _sampling(settings, gen["kind"]), "bundle": bundle}
+    out = {"source": "generated",
+           "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "app": f"{APP} ({code_version()})", "prompt": prompt,
+           "generator": {"id": gen["id"], "title": gen["title"], "kind": gen["kind"]}, "seed": int(seed),
+           "duration": _duration(duration), "token_count": int(token_count),
+           "sampling": _sampling(settings, gen["kind"]), "bundle": bundle}
+    if len(prefix):
+        out["edits"] = [{"kind": "resample_from", "start_step": len(prefix), "token_count": int(token_count),
+                         "prompt": prompt, "seed": int(seed)}]
+    return out
 
 
 def chain_prompt(segments) -> str:

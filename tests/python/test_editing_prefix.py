@@ -87,3 +87,25 @@ def test_bundle_prefix_keeps_the_codes_and_refuses_masked(bundle):
         bundle.generate("a person bows", generator="masked_joint2d", seed=2, prefix=[1, 2])
     with pytest.raises(RequestError, match="prefix is 49 tokens long"):
         bundle.generate("a person bows", generator="ar_conv2d", prefix=[0] * 49)
+
+
+def test_generation_provenance_records_the_prefix_and_fits_the_motion_schema(bundle):
+    import jsonschema
+
+    from motionscribe.paths import REPO_ROOT
+
+    schema = jsonschema.Draft7Validator(json.loads((REPO_ROOT / "contracts" / "motion.schema.json").read_text()))
+    plain = bundle.generate("a person bows", generator="masked_joint2d", seed=3, token_count=10)
+    prov = plain.provenance
+    assert (prov["prompt"], prov["seed"], prov["duration"], prov["token_count"]) == ("a person bows", 3, 2.0, 10)
+    assert prov["sampling"]["steps"] == 10 and "edits" not in prov
+    assert bundle.generate("a person bows", generator="ar_conv2d", seed=3).provenance["duration"] == "auto"
+    continued = bundle.generate("a person bows", generator="ar_conv2d", seed=5, seconds=2.4, prefix=[1, 2, 3])
+    assert continued.provenance["edits"] == [{"kind": "resample_from", "start_step": 3, "token_count": 12,
+                                              "prompt": "a person bows", "seed": 5}]
+    assert "steps" not in continued.provenance["sampling"] and continued.provenance["duration"] == 2.4
+    for motion in (plain, continued):
+        document = {"format": "motionscribe.motion", "format_version": 1, "fps": motion.fps, "y_axis": "down",
+                    "frames": motion.frames[:1].tolist(), "provenance": motion.provenance}
+        errors = [e.message for e in schema.iter_errors(document)]
+        assert not errors, errors
