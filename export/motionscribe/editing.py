@@ -248,6 +248,11 @@ class ChainPlan:
     seams: tuple[Seam, ...]
 
 
+def segment_seeds(seed: int, n: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Each segment's base seed (s + 2i) and part seed (s + 2i + 1), mod 2^32."""
+    return tuple((seed + 2 * i) % _U32 for i in range(n)), tuple((seed + 2 * i + 1) % _U32 for i in range(n))
+
+
 def plan_chain(lengths: Sequence[int], seed: int, contract: EditingContract = EDITING) -> ChainPlan:
     """Where each segment lands, the seam windows and every seed, for segments of `lengths` tokens."""
     n = len(lengths)
@@ -260,8 +265,7 @@ def plan_chain(lengths: Sequence[int], seed: int, contract: EditingContract = ED
         h_r = min(contract.seam_tokens, lengths[j + 1] // 2)
         window = (max(0, b - h_l - contract.context_tokens), min(total, b + h_r + contract.context_tokens))
         seams.append(Seam(b, window, (b - h_l, b + h_r), (seed + 2 * n + j) % _U32))
-    return ChainPlan(starts, total, tuple((seed + 2 * i) % _U32 for i in range(n)),
-                     tuple((seed + 2 * i + 1) % _U32 for i in range(n)), tuple(seams))
+    return ChainPlan(starts, total, *segment_seeds(seed, n), tuple(seams))
 
 
 # --- generation through a bundle (motionscribe.api.Bundle) -----------------------------------------------
@@ -291,6 +295,8 @@ class SegmentResult:
     columns: tuple[int, ...]         # the part's columns (empty without a part)
     base_tokens: np.ndarray          # [N_i, C] from the base prompt
     tokens: np.ndarray               # [N_i, C] after the part's inpainting, before the seams
+    seed: int                        # the base's
+    part_seed: int                   # the part's (drawn from only with a part)
     clamped_from: float | None = None
 
 
@@ -344,13 +350,14 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
                 texts[prompt] = bundle.encode_text(prompt)
 
     made = []
+    base_seeds, part_seeds = segment_seeds(seed, len(plans))
     for i, (segment, part_cols, token_count, clamped_from) in enumerate(plans):
-        base = bundle.tokens(gen, texts[segment.base], settings, (seed + 2 * i) % _U32, token_count)
+        base = bundle.tokens(gen, texts[segment.base], settings, base_seeds[i], token_count)
         tokens = base
         if segment.part is not None:
             editable = np.zeros(base.shape, bool)
             editable[:, list(part_cols)] = True
-            tokens = bundle.tokens(gen, texts[segment.part], settings, (seed + 2 * i + 1) % _U32, len(base),
+            tokens = bundle.tokens(gen, texts[segment.part], settings, part_seeds[i], len(base),
                                    kept=base, editable=editable)
         made.append((segment, part_cols, base, tokens, clamped_from))
 
@@ -372,7 +379,7 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
             special_tokens=gen["special_tokens"], seed=seam.seed, settings=unguided, kept=chained[start:end],
             editable=editable, max_tokens=gen["max_tokens"])
     results = tuple(SegmentResult(segment, (plan.starts[i], plan.starts[i] + len(tokens)), part_cols, base, tokens,
-                                  clamped_from)
+                                  base_seeds[i], part_seeds[i], clamped_from)
                     for i, (segment, part_cols, base, tokens, clamped_from) in enumerate(made))
     clamped = [r.clamped_from for r in results if r.clamped_from is not None]
     motion = ChainedMotion(

@@ -57,12 +57,11 @@ def chain_provenance(manifest: dict, gen: dict, motion, downsample: int) -> dict
     out = generation_provenance(manifest, gen, prompt=chain_prompt(segments), seed=motion.seed, duration=duration,
                                 token_count=len(motion.tokens), settings=motion.settings)
     rows = []
-    for i, r in enumerate(motion.segments):
-        row = {"prompt": r.segment.base, "duration": _duration(r.segment.seconds), "seed": (motion.seed + 2 * i) % 2**32,
+    for r in motion.segments:
+        row = {"prompt": r.segment.base, "duration": _duration(r.segment.seconds), "seed": r.seed,
                "start_frame": r.span[0] * downsample, "end_frame": r.span[1] * downsample}
         if r.segment.part is not None:
-            row["part"] = {"prompt": r.segment.part, "parts": list(r.segment.parts),
-                           "seed": (motion.seed + 2 * i + 1) % 2**32}
+            row["part"] = {"prompt": r.segment.part, "parts": list(r.segment.parts), "seed": r.part_seed}
         rows.append(row)
     out["chain"] = {"segments": rows,
                     "seams": [{"start_frame": s.editable[0] * downsample, "end_frame": s.editable[1] * downsample,
