@@ -138,7 +138,7 @@ export class MotionScribeElement extends HTMLElement {
     this.visibility?.disconnect();
     this.visibility = null;
     this.resize?.disconnect();
-    this.stopClock();
+    this.pause(); // as a media element removed from the page
   }
 
   /** Loads the engine (shared with the page's other elements) and, when there is a prompt, generates. */
