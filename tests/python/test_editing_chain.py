@@ -64,6 +64,15 @@ def test_one_plain_segment_is_a_plain_generation(bundle):
     assert np.array_equal(bundle.chain("a person bows", generator="ar_conv2d", seed=4).tokens, ar.tokens)
 
 
+def test_each_segments_base_is_the_plain_generation_with_its_seed(bundle):
+    # what the editing measurements rely on: a segment's base tokens are its caption generated alone
+    motion = bundle.chain([Segment("walk", seconds=1.0), Segment("bow", seconds=1.6)], seed=2**32 - 1)
+    for r in motion.segments:
+        alone = bundle.generate(r.segment.base, generator="masked_joint2d", seed=r.seed, seconds=r.segment.seconds)
+        assert np.array_equal(alone.tokens, r.base_tokens)
+    assert [r.seed for r in motion.segments] == [2**32 - 1, 1]
+
+
 def test_the_map_is_decoded_once(bundle):
     case = GOLDEN["chains"][0]
     motion = bundle.chain(case["request"]["prompt"], seed=case["seed"])
