@@ -141,3 +141,11 @@ test('a broken motion file is refused with its reason, and the motion on screen 
     await expect(generated).toHaveAttribute('data-digest', digest!);
   }
 });
+
+test('a runtime that cannot start (its WebAssembly file unreachable) is said to be the runtime, not a model', async ({ page }) => {
+  await page.route('**/ort/*.wasm', (route) => route.abort());
+  await page.goto('/?models=fixtures');
+  const error = page.getByTestId('error');
+  await expect(error).toContainText('The WebAssembly runtime (ONNX Runtime) could not start');
+  await expect(page.getByRole('button', { name: 'Generate' })).toBeDisabled();
+});

@@ -75,8 +75,13 @@ export async function createSession(
   try {
     session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
   } catch (err) {
+    const message = (err as Error).message ?? String(err);
+    // ORT starts its WebAssembly backend on the first session: failing that is the runtime's fault, not the file's.
+    if (/no available backend/i.test(message)) {
+      throw new ModelLoadError(`The WebAssembly runtime (ONNX Runtime) could not start, so no model can run: ${message}`, spec.file);
+    }
     // Its bytes matched the manifest, so the manifest itself names a file that is not a usable ONNX graph.
-    throw new ModelLoadError(`Could not load ${role} "${spec.file}" as an ONNX model: ${(err as Error).message ?? err}`, spec.file);
+    throw new ModelLoadError(`Could not load ${role} "${spec.file}" as an ONNX model: ${message}`, spec.file);
   }
   const check = (kind: 'input' | 'output', actual: readonly string[], declared: string[], required: readonly string[]) => {
     const missing = [...new Set([...declared, ...required])].filter((name) => !actual.includes(name));
