@@ -127,8 +127,16 @@ test('two elements and an iframe embed on a third-party page with `* { all: unse
   const files = await page.locator('#first').evaluate(async (el: HTMLElementTagNameMap['motion-scribe']) => {
     const json = await el.export('motion-json');
     const png = await el.export('png-frames', { preset: 'animatediff', frames: 4 });
-    return { json: JSON.parse(await json.text()), png: { name: png.name, size: png.size, head: Array.from(new Uint8Array(await png.slice(0, 2).arrayBuffer())) } };
+    const webm = await el.export('webm', { preset: 'controlnet-512', frames: 8 });
+    const head = async (f: File, n: number) => Array.from(new Uint8Array(await f.slice(0, n).arrayBuffer()));
+    return {
+      json: JSON.parse(await json.text()),
+      png: { name: png.name, size: png.size, head: await head(png, 2) },
+      webm: { name: webm.name, type: webm.type, size: webm.size, head: await head(webm, 4) },
+    };
   });
+  expect(files.webm).toMatchObject({ name: 'motionscribe-7_controlnet-512_512x512.webm', type: 'video/webm', head: [0x1a, 0x45, 0xdf, 0xa3] }); // EBML
+  expect(files.webm.size).toBeGreaterThan(1000);
   expect(files.json).toMatchObject({ format: 'motionscribe.motion', fps: 20, caption: 'a person bows',
     provenance: { source: 'generated', prompt: 'a person bows', seed: 7, generator: { id: 'masked_joint2d' }, bundle: { id: 'fixtures' } } });
   expect(files.json.frames).toHaveLength(40);
