@@ -104,3 +104,13 @@ def test_part_views_freeze_the_other_part():
     assert np.array_equal(legs[:, kept], motion[:, kept])
     wrist, shoulder = JOINTS.index("left_wrist"), JOINTS.index("left_shoulder")
     assert np.allclose(legs[:, wrist] - legs[:, shoulder], neutral[wrist] - neutral[shoulder], atol=1e-6)
+
+
+def test_the_committed_table_is_generated_from_the_committed_results():
+    import json
+
+    from motionscribe.paths import DOCS_RESULTS_DIR, RESULTS_DIR
+
+    document = json.loads((RESULTS_DIR / "editing.json").read_text())
+    assert (DOCS_RESULTS_DIR / "editing.md").read_text() == study.editing_markdown(document, "export/results/editing.json")
+    assert document["sizes"] == {"locality_motions": 48, "span_tokens": 4, "chains": 60, "compositions": 72}
