@@ -149,3 +149,20 @@ test('a runtime that cannot start (its WebAssembly file unreachable) is said to 
   await expect(error).toContainText('The WebAssembly runtime (ONNX Runtime) could not start');
   await expect(page.getByRole('button', { name: 'Generate' })).toBeDisabled();
 });
+
+test('a bundle that fails to load offers the other bundles, and one of them loads', async ({ page }) => {
+  // The default bundle's manifest written for a newer app: refused by version, naming the file.
+  await page.route('**/models/bandai/manifest.json', async (route) => {
+    const response = await route.fetch();
+    await route.fulfill({ response, json: { ...(await response.json()), schema_version: 2 } });
+  });
+  await page.goto('/?seed=3');
+  const error = page.getByTestId('error');
+  await expect(error).toContainText('bandai/manifest.json: has schema_version 2, and this app reads schema_version 1 manifests only');
+  const others = page.getByTestId('other-bundles');
+  await others.getByRole('link', { name: 'Fixture bundle (random weights, for tests)' }).click();
+  await expect(page).toHaveURL(/models=fixtures/);
+  await expect(page).toHaveURL(/seed=3/);
+  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
+  await expect(others).toHaveCount(0);
+});

@@ -3,6 +3,7 @@ import { useEffect, useState, type ChangeEvent } from 'react';
 import { secondsForTokenCount, tokenTiming } from '../engine/duration';
 import { NO_GENERATOR_MESSAGE } from '../engine/messages';
 import { BundleInfo } from './BundleInfo';
+import { OtherBundles } from './OtherBundles';
 import { ClipPicker } from './ClipPicker';
 import { EditPanel, type EditSource } from './EditPanel';
 import { ChainPanel } from './ChainPanel';
@@ -232,6 +233,7 @@ export function App() {
         <p className="muted">Type a sentence, get an animated COCO-18 skeleton. Everything runs in this tab.</p>
       </header>
       {manifest && bundle.state === 'ready' && <BundleInfo manifest={manifest} threads={bundle.threads} />}
+      {bundle.state === 'failed' && <OtherBundles failedId={new URLSearchParams(window.location.search).get('models')} />}
       <PromptForm
         values={values}
         onChange={setValues}
