@@ -1,5 +1,6 @@
 // <motion-scribe> on someone else's site: e2e/third-party/server.mjs serves pages on the next port (another
 // origin, no COOP/COEP) that load the widget, and an iframe embed, from the app's origin.
+import { readFileSync } from 'node:fs';
 import { expect, test, type Frame, type Locator, type Page } from '@playwright/test';
 import { snapshotCanvas } from './canvas';
 
@@ -281,7 +282,7 @@ test('on a cross-origin isolated page (the app\'s demo page) the engine runs on 
   expect(consoleLines.filter((l) => l.includes('not cross-origin isolated'))).toEqual([]);
 });
 
-test('what goes wrong is shown in the element and sent as an error event with a type, never a blank box', async ({ page, baseURL }) => {
+test('what goes wrong is shown in the element and sent as a typed error event (never a blank box); properties reflect; the version is package.json\'s', async ({ page, baseURL }) => {
   const { site } = origins(baseURL);
   await page.goto(`${site}/errors.html`);
   const errorOf = (id: string) => page.locator(`#${id} [part="error"]`);
@@ -312,6 +313,11 @@ test('what goes wrong is shown in the element and sent as an error event with a 
   });
   expect(reflected).toEqual({ set: { timeScale: '2', loop: '', view: 'pose-map' }, loopAfter: false, wasmBase: '/ort/',
     refused: 'seed must be a whole number, got "1.5"', seed: null });
+  // The semver version of package.json, on the class and in every file's banner.
+  const { version } = JSON.parse(readFileSync('package.json', 'utf8')) as { version: string };
+  expect(await page.evaluate(() => (customElements.get('motion-scribe') as unknown as { version: string }).version)).toBe(version);
+  const banner = await page.evaluate(async (url) => (await (await fetch(url)).text()).split('\n')[0], `${origins(baseURL).app}/widget/motion-scribe.js`);
+  expect(banner).toBe(`/*! motion-scribe ${version} | MotionScribe widget | docs/widget.md */`);
   // A corrected attribute takes its message away.
   await page.locator('#bad-seed').evaluate((el) => el.setAttribute('seed', '2'));
   await expect(errorOf('bad-seed')).toBeHidden();
