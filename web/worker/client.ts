@@ -42,8 +42,11 @@ export interface EngineClientOptions {
 }
 
 const newEngineWorker = () => new Worker(new URL('./engine.worker.ts', import.meta.url), { type: 'module', name: 'motionscribe-engine' });
-/** Generation reports progress every step (at most every 50 ms); a minute of silence is a hung worker. */
-const DEFAULT_STALL_MS = 60_000;
+/**
+ * Generation reports progress every step (at most every 50 ms), but a reconstruction of a long upload runs its
+ * graphs without any: two minutes of silence is a hung worker, well past either.
+ */
+const DEFAULT_STALL_MS = 120_000;
 
 export class EngineClient {
   private worker: Worker;
