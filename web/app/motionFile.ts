@@ -56,7 +56,7 @@ function describe(error: ErrorObject): string {
 const FLOAT32_MAX = 3.4028234663852886e38;
 
 /** A value as a short quote for a message: a whole bad subtree (megabytes, or nested too deep to print) must not be. */
-export function preview(value: unknown, max = 60): string {
+function preview(value: unknown, max = 60): string {
   let text: string;
   try {
     text = JSON.stringify(value) ?? String(value);
