@@ -40,6 +40,8 @@ export interface Manifest {
   tokenizers: TokenizerSpec[];
   generators: GeneratorSpec[];
   metrics?: { source?: string; values?: Record<string, number> };
+  /** The "Understood as" file beside the manifest (engine/understanding.ts). */
+  understanding?: FileSum;
   provenance: {
     data: string; licence: string; commercial_use: boolean; citation?: string; created?: string;
     code_version?: string; notes?: string;
@@ -155,6 +157,7 @@ export function bundleFiles(m: Manifest): BundleFile[] {
       files.push({ role: `generator "${g.id}" length estimator`, file: g.length_estimator.file, bytes: g.length_estimator.bytes });
     }
   }
+  if (m.understanding) files.push({ role: 'understanding', ...m.understanding });
   return files;
 }
 

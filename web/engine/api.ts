@@ -74,6 +74,31 @@ export interface GenerateResult {
   timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
   /** Chained or composed results: the segments, their part columns and the seams. */
   composition?: Composition;
+  /** How the prompt was understood; absent for a bundle without an understanding file, and for chains. */
+  understood?: Understood;
+}
+
+/** How a prompt was understood (engine/understanding.ts; the Python side is motionscribe.understanding). */
+export interface Understood {
+  /** The nearest known caption's content id and its label for people ("walking backward"). */
+  content: string;
+  contentLabel: string;
+  /** Style id and label; null when the nearest known caption names no style. */
+  style: string | null;
+  styleLabel: string | null;
+  /** Cosine of the prompt's sentence embedding to the nearest known caption. */
+  score: number;
+  /** False when the prompt does not look English (the text encoder reads English only). */
+  english: boolean;
+  /** English and score >= the bundle's calibrated threshold. */
+  inDomain: boolean;
+  /** The content has too few training clips to be reliable. */
+  weak: boolean;
+  nearest: string;
+  /** The nearest known captions, one per content, best first: one-click prompts. */
+  suggestions: string[];
+  /** Every content the bundle knows, as labels. */
+  known: string[];
 }
 
 export interface ReconstructRequest {

@@ -3,7 +3,7 @@ import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
 import {
   GenerateRequestError, TextInputError, type ChainRequest, type GenerateProgress, type GenerateRequest, type GenerateResult,
-  type LoadProgress, type ReconstructRequest, type ReconstructResult,
+  type LoadProgress, type ReconstructRequest, type ReconstructResult, type Understood,
 } from './api';
 import { CHAIN, columnPartNames } from '../contracts/editing';
 import { chainCalls, generateChain, inpaintWindow, type PlannedSegment } from './compose';
@@ -21,6 +21,7 @@ import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
 import { TextEncoderModel, type TextCondition } from './text';
+import { loadUnderstanding, type Understanding } from './understanding';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
 
 export interface EngineOptions {
@@ -34,6 +35,8 @@ const now = () => performance.now();
 export class Engine {
   private readonly generators = new Map<string, Promise<Generator>>();
   private readonly tokenizers = new Map<string, Promise<MotionTokenizer>>();
+  /** The bundle's "Understood as" rule; null when its manifest names no understanding file. */
+  private understanding: Understanding | null = null;
 
   private constructor(
     readonly manifest: Manifest,
@@ -55,6 +58,7 @@ export class Engine {
     const textBytes = await loader.read(loader.resolve(manifestLocation, manifest.text_encoder.onnx.file));
     const text = await TextEncoderModel.create(manifest, folder, textBytes);
     const engine = new Engine(manifest, manifestLocation, loader, text, onProgress);
+    engine.understanding = await loadUnderstanding(manifest, manifestLocation, loader);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
     if (manifest.generators.length > 0) await engine.generator(manifest.generators[0].id);
     else await engine.tokenizer(manifest.tokenizers[0].id);
@@ -298,6 +302,13 @@ export class Engine {
     };
   }
 
+  /** How `text` is understood (nearest known content and style, in or out of domain); null without an understanding file. */
+  async understand(text: string): Promise<Understood | null> {
+    if (!this.understanding) return null;
+    const condition = await this.text.encodeTokens(this.text.tokenize(text));
+    return this.understanding.understand(text, condition.sentenceEmbedding);
+  }
+
   async generate(req: GenerateRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
     const start = now();
     const spec = this.generatorSpec(req.generator);
@@ -354,6 +365,7 @@ export class Engine {
       generator: spec.id,
       seed: req.seed,
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
+      ...(this.understanding && { understood: this.understanding.understand(req.text, text.sentenceEmbedding) }),
     };
   }
 }

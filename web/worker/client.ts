@@ -1,7 +1,7 @@
 // The app's handle on engine.worker.ts: one promise per request, progress through a callback.
 import type { Manifest } from '../contracts/manifest';
 import type {
-  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult, Understood,
 } from '../engine/api';
 import type { WorkerError, WorkerRequest, WorkerResponse } from './protocol';
 
@@ -148,6 +148,13 @@ export class EngineClient {
   async reconstruct(request: ReconstructRequest): Promise<ReconstructResult> {
     const msg = await this.send({ type: 'reconstruct', id: this.nextId++, request });
     if (msg.type !== 'reconstructed') throw new Error(`Unexpected reply ${msg.type}`);
+    return msg.result;
+  }
+
+  /** How `text` reads to the loaded bundle; null when it has no understanding file. */
+  async understand(text: string): Promise<Understood | null> {
+    const msg = await this.send({ type: 'understand', id: this.nextId++, text });
+    if (msg.type !== 'understood') throw new Error(`Unexpected reply ${msg.type}`);
     return msg.result;
   }
 

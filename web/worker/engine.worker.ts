@@ -38,6 +38,10 @@ async function handle(msg: WorkerRequest): Promise<void> {
     return;
   }
   if (!engine) throw new GenerateRequestError('No model bundle is loaded');
+  if (msg.type === 'understand') {
+    post({ type: 'understood', id: msg.id, result: await engine.understand(msg.text) });
+    return;
+  }
   if (msg.type === 'reconstruct') {
     const result = await engine.reconstruct(msg.request);
     // `original` may share the request's buffer (no trimming needed): transfer each buffer once.

@@ -1,8 +1,8 @@
 // Messages between the app and engine.worker.ts. Every request carries an id; the worker answers it with
-// any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed` or `error`.
+// any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed`, `understood` or `error`.
 import type { Manifest } from '../contracts/manifest';
 import type {
-  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult,
+  ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult, Understood,
 } from '../engine/api';
 
 export type WorkerRequest =
@@ -12,7 +12,9 @@ export type WorkerRequest =
   | { type: 'generate'; id: number; request: GenerateRequest }
   /** Answered with `generated`, its result carrying the composition. */
   | { type: 'chain'; id: number; request: ChainRequest }
-  | { type: 'reconstruct'; id: number; request: ReconstructRequest };
+  | { type: 'reconstruct'; id: number; request: ReconstructRequest }
+  /** Answered with `understood`: how the prompt reads to this bundle (null without an understanding file). */
+  | { type: 'understand'; id: number; text: string };
 
 /** What went wrong, so the UI can word it: a bad bundle, a missing file, the user's text, their settings, or the runtime. */
 export type ErrorKind = 'manifest' | 'file' | 'model' | 'text' | 'request' | 'runtime';
@@ -24,4 +26,5 @@ export type WorkerResponse =
   | { type: 'loaded'; id: number; manifest: Manifest; threads: number }
   | { type: 'generated'; id: number; result: GenerateResult }
   | { type: 'reconstructed'; id: number; result: ReconstructResult }
+  | { type: 'understood'; id: number; result: Understood | null }
   | { type: 'error'; id: number; error: WorkerError };
