@@ -189,7 +189,10 @@ def validate_bundle(bundle_dir: str | Path) -> dict:
     """Validate `<bundle_dir>/manifest.json` and every file it names; returns the manifest."""
     bundle_dir = Path(bundle_dir)
     manifest = _read_manifest(bundle_dir)
-    validate_manifest(manifest)
+    try:
+        validate_manifest(manifest)
+    except BundleError as err:
+        raise BundleError(f"{bundle_dir / MANIFEST_NAME}: {err}") from err
     for where, role, entry in onnx_roles(manifest):
         path = bundle_dir / entry["file"]
         _check_file(where, path, entry)
