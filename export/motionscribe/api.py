@@ -175,7 +175,7 @@ class Bundle:
         return motion[0]
 
     def chain(self, prompt, *, generator: str | None = None, seconds: float | str = "auto", seed: int = 0,
-              **sampling_overrides):
+              joint_compositing: bool | None = None, **sampling_overrides):
         """Chained and composed generation (contracts/README.md, "Editing, chaining and composing"): `prompt` is
         a text split by the chain rule ("walk forward, then wave with the right hand, then bow"), or a list of
         segment texts or motionscribe.editing.Segment; each segment's "while" splits it into a base and a
@@ -183,8 +183,11 @@ class Bundle:
         Segments are generated with seeds seed + 2i (base) and seed + 2i + 1 (part), joined by unconditional
         in-betweening at the seams and decoded once, so a chain may run past max_tokens. Needs a masked
         generator, by default the bundle's first (one plain segment also runs on an autoregressive one).
-        Returns an editing.ChainedMotion; bad requests raise RequestError as generate's do, plus too many
-        segments and unknown body parts."""
+        A composed segment's motion is joint-composited (contracts/README.md, "Joint compositing"): the joints
+        outside its parts as the base made them, its parts re-attached to them; joint_compositing=False (the
+        contract's default when None) gives the whole map's decode instead, which a composite keeps as
+        `decoded`. Returns an editing.ChainedMotion; bad requests raise RequestError as generate's do, plus
+        too many segments and unknown body parts."""
         from . import editing
 
         masked = [g["id"] for g in self.manifest["generators"] if g["kind"] == "masked"]
@@ -192,7 +195,8 @@ class Bundle:
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
         check_sampling(settings)
         seed = check_seed(seed)
-        return editing.generate_chain(self, editing.segments_of(prompt, seconds), gen, settings, seed)
+        return editing.generate_chain(self, editing.segments_of(prompt, seconds), gen, settings, seed,
+                                      joint_compositing=joint_compositing)
 
     def request_token_count(self, gen: dict, seconds: float | str,
                             token_count: int | None) -> tuple[int | None, float | None]:

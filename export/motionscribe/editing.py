@@ -43,6 +43,9 @@ class PartRule:
 @dataclass(frozen=True)
 class EditingContract:
     body_parts: tuple[tuple[str, frozenset[int]], ...]    # (name, joints), in contract order
+    parents: dict[str, int | None]                         # each part's parent joint (None: the root part)
+    root_part: str
+    compositing_default: bool
     chain_separators: tuple[tuple[str, ...], ...]
     end_punctuation: str
     leading_words: frozenset[str]
@@ -73,10 +76,20 @@ def _validate(raw: dict) -> EditingContract:
             raise ValueError(f"editing contract: part {part!r} is not a body part ({', '.join(names)})")
     if len(set(names)) != len(names) or any(not joints for _, joints in body_parts):
         raise ValueError("editing contract: body parts need distinct names and at least one joint each")
+    parents = {p["name"]: p["parent"] for p in raw["body_parts"]}
+    root = raw["compositing"]["root_part"]
+    root_joints = dict(body_parts).get(root, frozenset())
+    if [n for n, parent in parents.items() if parent is None] != [root] or any(
+            parent not in root_joints for n, parent in parents.items() if n != root):
+        raise ValueError(f"editing contract: only the root part {root!r} has no parent, every other part's "
+                         f"parent is a joint of it")
     if not all(len(c) == 1 for c in chain["end_punctuation"]):
         raise ValueError("editing contract: end_punctuation entries are single characters")
     return EditingContract(
         body_parts=body_parts,
+        parents=parents,
+        root_part=root,
+        compositing_default=bool(raw["compositing"]["default"]),
         chain_separators=tuple(_phrase(s) for s in chain["separators"]),
         end_punctuation="".join(chain["end_punctuation"]),
         leading_words=frozenset(w.lower() for w in chain["leading_words"]),
@@ -229,6 +242,49 @@ def part_columns(parts: Sequence[str], joint_groups: Sequence[Sequence[int]] | N
     return [c for c, name in enumerate(names) if name in parts]
 
 
+# --- joint compositing ------------------------------------------------------------------------------------
+
+def composite_parts(previous: np.ndarray, previous_decode: np.ndarray, decode: np.ndarray,
+                    edited: Sequence[str], contract: EditingContract = EDITING) -> np.ndarray:
+    """contracts/README.md "Joint compositing": frames [T, 18, 2] where the new decode differs from the
+    previous tokens' decode take the kept parts from `previous` and the edited parts from `decode`, each
+    non-root part translated so its parent joint sits where the body (the root part, kept or edited) has it;
+    every other frame is `previous` as it was, and frames past its end (a continuation) are the new decode's.
+    `edited` names body parts; one that is not a body part (a column without one) counts as every part."""
+    T = previous.shape[0]
+    if previous.shape != previous_decode.shape or decode.shape[1:] != previous.shape[1:] or decode.shape[0] < T:
+        raise ValueError(f"compositing needs the previous frames and decode of one shape and a new decode at least "
+                         f"as long, got {previous.shape}, {previous_decode.shape} and {decode.shape}")
+    names = set(contract.part_names)
+    chosen = set(edited)
+    if not chosen <= names:
+        chosen = names
+    out = np.concatenate([previous, decode[T:]], 0)      # a continuation's new frames: the new decode as is
+    new = decode[:T]
+    differs = (new.reshape(T, -1).view(np.uint32) != previous_decode.reshape(T, -1).view(np.uint32)).any(1)
+    region = np.flatnonzero(differs)
+    if not len(region) or not chosen:
+        return out
+    parts = dict(contract.body_parts)
+    root_edited = contract.root_part in chosen
+    body = (new if root_edited else previous)[region]
+    root_joints = sorted(parts[contract.root_part])
+    out[np.ix_(region, root_joints)] = body[:, root_joints]
+    for name, joints in contract.body_parts:
+        if name == contract.root_part:
+            continue
+        from_decode = name in chosen
+        source = (new if from_decode else previous)[region]
+        joints = sorted(joints)
+        if from_decode == root_edited:
+            out[np.ix_(region, joints)] = source[:, joints]       # same source as the body: copied exactly
+            continue
+        parent = contract.parents[name]
+        offset = body[:, parent] - source[:, parent]
+        out[np.ix_(region, joints)] = source[:, joints] + offset[:, None, :]
+    return out
+
+
 # --- plans: seams and seeds ------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -320,13 +376,34 @@ class ChainedMotion(GeneratedMotion):
     clamped_from is the first segment duration that was clamped (each segment's own is in `segments`)."""
     segments: tuple[SegmentResult, ...] = ()
     seams: tuple[Seam, ...] = ()
+    # the whole map's decode when `frames` is a joint composite (a composition with joint_compositing), else None
+    decoded: np.ndarray | None = None
+
+
+def base_map(chained: np.ndarray, results: Sequence[SegmentResult], seams: Sequence[Seam]) -> np.ndarray:
+    """The chained map with every composed segment's part columns set back to its base tokens, except on the
+    steps a seam regenerated: the map the composition's kept joints are decoded from."""
+    out = chained.copy()
+    in_seam = np.zeros(len(chained), bool)
+    for seam in seams:
+        in_seam[seam.editable[0]: seam.editable[1]] = True
+    for r in results:
+        if not r.columns:
+            continue
+        steps = np.arange(r.span[0], r.span[1])
+        steps = steps[~in_seam[steps]]
+        cols = list(r.columns)
+        out[np.ix_(steps, cols)] = r.base_tokens[np.ix_(steps - r.span[0], cols)]
+    return out
 
 
 def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, seed: int,
-                   contract: EditingContract = EDITING):
+                   contract: EditingContract = EDITING, joint_compositing: bool | None = None):
     """The contract's chain through `bundle` (motionscribe.api.Bundle): every segment (its base, then its part
-    inpainted), then the seams in order, then one decode of the whole map. Returns a ChainedMotion. The
-    request (prompts, durations, parts, generator kind) is checked before a generator runs."""
+    inpainted), then the seams in order, then one decode of the whole map; with a composed segment and
+    joint_compositing (the contract's default when None), the frames are the joint composite of that decode
+    over the base map's (composite_parts). Returns a ChainedMotion. The request (prompts, durations, parts,
+    generator kind) is checked before a generator runs."""
     if gen["kind"] != "masked" and (len(segments) > 1 or any(s.part is not None for s in segments)):
         raise RequestError(f"Chaining and composing need a masked generator; {gen['id']} is {gen['kind']} "
                            f"(continue an autoregressive motion with a prefix instead)")
@@ -382,9 +459,16 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
                                   base_seeds[i], part_seeds[i], clamped_from)
                     for i, (segment, part_cols, base, tokens, clamped_from) in enumerate(made))
     clamped = [r.clamped_from for r in results if r.clamped_from is not None]
+    decoded = bundle.decode(gen["tokenizer"], chained)
+    frames, whole = decoded, None
+    ran = tuple(s for s in plan.seams if s.editable[0] < s.editable[1])
+    edited = {p for r in results if r.columns for p in r.segment.parts}
+    if edited and (contract.compositing_default if joint_compositing is None else joint_compositing):
+        kept = bundle.decode(gen["tokenizer"], base_map(chained, results, ran))
+        frames, whole = composite_parts(kept, kept, decoded, sorted(edited), contract), decoded
     motion = ChainedMotion(
-        frames=bundle.decode(gen["tokenizer"], chained), tokens=chained, fps=float(bundle.manifest["motion"]["fps"]),
+        frames=frames, tokens=chained, fps=float(bundle.manifest["motion"]["fps"]),
         generator=gen["id"], seed=seed, settings=settings, clamped_from=clamped[0] if clamped else None,
-        segments=results, seams=plan.seams)
+        segments=results, seams=plan.seams, decoded=whole)
     motion.provenance = chain_provenance(bundle.manifest, gen, motion, tok["downsample"])
     return motion

@@ -358,7 +358,10 @@ def build_editing_goldens(bundle_dir: str | Path) -> dict:
                 "seams": [{"boundary": s.boundary, "window": list(s.window), "editable": list(s.editable),
                            "seed": s.seed} for s in motion.seams],
                 "tokens": motion.tokens.tolist(), "frame_count": int(motion.frames.shape[0]),
-                "frames_head": tensor_json(motion.frames[:8]), "frames_tail": tensor_json(motion.frames[-8:])})
+                "frames_head": tensor_json(motion.frames[:8]), "frames_tail": tensor_json(motion.frames[-8:]),
+                # a composition's frames are a joint composite (contracts/README.md); this is the whole decode
+                **({"decoded_head": tensor_json(motion.decoded[:8]), "decoded_tail": tensor_json(motion.decoded[-8:])}
+                   if motion.decoded is not None else {})})
     prefixes = []
     for gen in (g for g in manifest["generators"] if g["kind"] == "autoregressive"):
         for name, seed, overrides, n_tokens, source in PREFIXES:

@@ -54,6 +54,9 @@ def test_the_study_runs_on_the_fixture_bundle(world):
     assert loc["motions"] == 3 and 0 < loc["reach_frames"] <= len(loc["max_change_by_distance"])
     assert all(v == 0 for v in loc["max_change_by_distance"][loc["reach_frames"]:])
     assert sum(p["edits"] for p in loc["parts"].values()) == 3
+    for name, p in loc["parts"].items():
+        if p["edits"] and name != "torso":     # a torso edit carries the other parts along (by the contract)
+            assert p["composited_outside_max"] == 0 and p["composited_outside_mean"] == 0
     seams = document["seams"]
     assert seams["seams"] == 3                                              # chains of 2 and 3 segments
     assert set(seams["variants"]) == {"chained", "no_inbetween", "naive", "naive_root_aligned"}
@@ -64,7 +67,7 @@ def test_the_study_runs_on_the_fixture_bundle(world):
     comp = document["composition"]
     assert comp["compositions"] == 2 and comp["locomotion_contents"] == ["walk", "run"]
     assert all(e["base"] != "someone turns left while walking" for e in comp["examples"])   # no 'while' of its own
-    assert set(comp["rows"]) == {"composed", "joined", "base_only", "part_only"}
+    assert set(comp["rows"]) == {"composed", "composed_whole_decode", "joined", "base_only", "part_only"}
     assert document["run"]["generations"] > 0 and document["sizes"]["chains"] == 2
     table = study.editing_markdown(document, "results/editing.json")
     for heading in ("### Locality", "### Seams", "### Chained content", "### Composition"):

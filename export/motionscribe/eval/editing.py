@@ -54,7 +54,11 @@ DEFINITIONS = {
                 "per frame, the largest joint displacement between the two (motion units; px at 512 px, the "
                 "body 80% of the frame). Span edit: every column of `span_tokens` consecutive token steps; "
                 "distance d = frames from the nearest edited frame (d = 1 is the frame next to the span). "
-                "Part edit: one body-part column at every step; the change of the joints outside that part.",
+                "Part edit: one body-part column at every step; the change of the joints outside that part, "
+                "decoded whole and joint-composited (contracts/README.md, 'Joint compositing': the other joints "
+                "from the motion before, the part's from the new decode moved so its parent joint sits on the kept "
+                "body; a torso edit brings the new torso and carries the other parts along). Parent offset = the "
+                "mean distance the part's parent joint moved in the whole decode, which compositing takes out.",
     "seams": "Speed = the largest joint displacement between consecutive frames; acceleration = the largest "
              "joint |x[t+1] - 2 x[t] + x[t-1]| (motion units per frame, per frame^2). A seam's statistic is the "
              "largest value in the 16 frames around it (8 each side of the boundary, the seam_tokens span); "
@@ -70,7 +74,9 @@ DEFINITIONS = {
     "composition": "Base = a locomotion test caption, part = an arm-action test caption (its body parts by the "
                    "compose rule: 'left hand' -> left arm, none named -> both arms); composed = the base "
                    "generated, then the part's columns inpainted under the part caption (one segment of "
-                   "Bundle.chain); joined = the sentence '<base> while <part>' generated alone (same seed); "
+                   "Bundle.chain), joint-composited as the app and API do by default (its other joints as the base "
+                   "map decodes them, the arm parts re-attached at the neck), and its whole decode beside it; "
+                   "joined = the sentence '<base> while <part>' generated alone (same seed); "
                    "base only = the base tokens before the part; arm caption alone = the part caption "
                    "generated as a plain prompt (same seed), the generator's own reach for the arm action. "
                    "Judge: the evaluator, with the other part frozen to a neutral pose (the median first "
@@ -206,7 +212,9 @@ def locality(study: Study, motions: int, span_tokens: int, rng: np.random.Genera
     distance: dict[int, float] = {}
     distance_all: dict[int, list[float]] = {}
     inside, spans = [], []
-    parts = {name: {"edits": 0, "outside_max": 0.0, "outside_mean": [], "inside_mean": []} for name in columns}
+    parts = {name: {"edits": 0, "outside_max": 0.0, "outside_mean": [], "inside_mean": [],
+                    "composited_outside_max": 0.0, "composited_outside_mean": [], "composited_inside_mean": [],
+                    "parent_offset_mean": []} for name in columns}
     for i in range(motions):
         text = study.caption(contents[rng.integers(len(contents))], rng)
         base = study.tokens(text, _seed(rng))
@@ -235,12 +243,22 @@ def locality(study: Study, motions: int, span_tokens: int, rng: np.random.Genera
         entry["outside_max"] = max(entry["outside_max"], float(change[:, others].max()))
         entry["outside_mean"].append(float(change[:, others].mean()))
         entry["inside_mean"].append(float(change[:, own].mean()))
+        # the same edit joint-composited (contracts/README.md): the other joints from the motion before
+        composited = editing.composite_parts(frames, frames, edited, [columns[column]])
+        change = joint_change(frames, composited)
+        entry["composited_outside_max"] = max(entry["composited_outside_max"], float(change[:, others].max()))
+        entry["composited_outside_mean"].append(float(change[:, others].mean()))
+        entry["composited_inside_mean"].append(float(change[:, own].mean()))
+        parent = editing.EDITING.parents.get(columns[column])
+        if parent is not None:
+            entry["parent_offset_mean"].append(float(np.linalg.norm(edited[:, parent] - frames[:, parent], axis=-1).mean()))
     ordered = [distance[d] for d in sorted(distance)]
     reach = max((d for d, v in distance.items() if v > 0), default=0)
     under_px = max((d for d, v in distance.items() if v * PIXELS_PER_UNIT >= 1.0), default=0)
     for entry in parts.values():
-        entry["outside_mean"] = float(np.mean(entry["outside_mean"])) if entry["outside_mean"] else None
-        entry["inside_mean"] = float(np.mean(entry["inside_mean"])) if entry["inside_mean"] else None
+        for key in ("outside_mean", "inside_mean", "composited_outside_mean", "composited_inside_mean",
+                    "parent_offset_mean"):
+            entry[key] = float(np.mean(entry[key])) if entry[key] else None
     return {"motions": motions, "span_tokens": span_tokens,
             "max_change_by_distance": ordered,
             "mean_change_by_distance": [float(np.mean(distance_all[d])) for d in sorted(distance_all)],
@@ -339,7 +357,8 @@ def composition(study: Study, count: int, rng: np.random.Generator, neutral: np.
     if not loco or not arms:
         raise SystemExit(f"composition needs locomotion and arm-action test clips; the test split has "
                          f"{sorted(study.by_content)}")
-    views = {"composed": ([], []), "joined": ([], []), "base_only": ([], []), "part_only": ([], [])}
+    views = {"composed": ([], []), "composed_whole_decode": ([], []), "joined": ([], []), "base_only": ([], []),
+             "part_only": ([], [])}
     loco_labels, arm_labels, parts_used, examples = [], [], [], []
     for i in range(count):
         loco_content, arm_content = loco[i % len(loco)], arms[rng.integers(len(arms))]
@@ -352,7 +371,7 @@ def composition(study: Study, count: int, rng: np.random.Generator, neutral: np.
         study.generations += 2
         alone = study.decode(study.tokens(joined, seed))
         part_alone = study.decode(study.tokens(part, seed))
-        for name, frames in (("composed", motion.frames), ("joined", alone),
+        for name, frames in (("composed", motion.frames), ("composed_whole_decode", motion.decoded), ("joined", alone),
                              ("base_only", study.decode(motion.segments[0].base_tokens)), ("part_only", part_alone)):
             views[name][0].append(arms_view(frames, neutral))
             views[name][1].append(legs_view(frames, neutral))
@@ -436,6 +455,17 @@ def _f(v, digits=3) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
 
+def _interior_against_real(seams: dict) -> str:
+    """Where the generator's own motion (away from any seam) is already above the real p95 the seam goal uses."""
+    above = [f"{k} {seams['generated_interior_p95'][k] / seams['real_p95'][k]:.2f}x" for k in ("speed", "acceleration")
+             if seams["generated_interior_p95"][k] > seams["real_p95"][k]]
+    if not above:
+        return "The generator's own windows are within the real p95 on both."
+    return (f"The generator's own windows, with no seam in them, are above the real p95 already ({', '.join(above)} "
+            f"of it), so a seam no rougher than the generator's own motion can still fail the real-p95 goal; the "
+            f"last column reads seams against the generator's own p95.")
+
+
 def editing_markdown(document: dict, source: str) -> str:
     px = document["pixels_per_unit"]
     loc, seams, content, comp = (document[k] for k in ("locality", "seams", "chained_content", "composition"))
@@ -458,19 +488,25 @@ def editing_markdown(document: dict, source: str) -> str:
              "|---|" + "---|" * shown,
              "| max change (px) | " + " | ".join(f"{v * px:.2f}" for v in loc["max_change_by_distance"][:shown]) + " |",
              "| mean over edits (px) | " + " | ".join(f"{v * px:.2f}" for v in loc["mean_change_by_distance"][:shown]) + " |", "",
-             "| part edited (all steps) | edits | joints of the part | mean change of its joints (px) | other joints: max change (px) | other joints: mean change (px) |",
-             "|---|---|---|---|---|---|"]
+             "| part edited (all steps) | edits | joints of the part | mean change of its joints, whole / composited (px) | "
+             "other joints: max change, whole decode (px) | other joints: max change, composited (px) | "
+             "other joints: mean change, whole / composited (px) | parent offset taken out (mean px) |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, p in loc["parts"].items():
         if p["edits"]:
-            lines.append(f"| {name} | {p['edits']} | {', '.join(p['joints'])} | {p['inside_mean'] * px:.2f} | "
-                         f"{p['outside_max'] * px:.2f} | {p['outside_mean'] * px:.3f} |")
+            offset = "– (root)" if p["parent_offset_mean"] is None else f"{p['parent_offset_mean'] * px:.2f}"
+            lines.append(f"| {name} | {p['edits']} | {', '.join(p['joints'])} | {p['inside_mean'] * px:.2f} / "
+                         f"{p['composited_inside_mean'] * px:.2f} | {p['outside_max'] * px:.2f} | "
+                         f"{p['composited_outside_max'] * px:.2f} | {p['outside_mean'] * px:.3f} / "
+                         f"{p['composited_outside_mean'] * px:.3f} | {offset} |")
     lines += ["", f"### Seams ({seams['seams']} seams of {content['chains']} chains, {seams['window_frames']}-frame windows)", "",
               document["definitions"]["seams"], "",
               f"Real test motions ({seams['real_windows']} windows): speed 95th percentile "
               f"{_f(seams['real_p95']['speed'], 4)}, acceleration {_f(seams['real_p95']['acceleration'], 4)} "
               f"(medians {_f(seams['real_median']['speed'], 4)} / {_f(seams['real_median']['acceleration'], 4)}); "
               f"the chained motions' own windows away from seams ({seams['generated_interior_p95']['windows']}): "
-              f"{_f(seams['generated_interior_p95']['speed'], 4)} / {_f(seams['generated_interior_p95']['acceleration'], 4)}.", "",
+              f"{_f(seams['generated_interior_p95']['speed'], 4)} / {_f(seams['generated_interior_p95']['acceleration'], 4)}. "
+              + _interior_against_real(seams), "",
               "| join | speed median | speed max | acceleration median | acceleration max | speed within real p95 | acceleration within | both within | both within the chains' own p95 |",
               "|---|---|---|---|---|---|---|---|---|"]
     names = {"chained": "chain (contract: seam in-betweening, one decode)", "no_inbetween": "same tokens, no in-betweening (one decode)",
@@ -501,7 +537,8 @@ def editing_markdown(document: dict, source: str) -> str:
               f"| real test clips (ceiling; {ceiling['arms']['clips']} arm / {ceiling['legs']['clips']} locomotion clips) | "
               f"{_f(ceiling['arms']['top1_in_group'])} | {_f(ceiling['arms']['top3_of_24'])} | "
               f"{_f(ceiling['legs']['top1_in_group'])} | {_f(ceiling['legs']['top3_of_24'])} |"]
-    titles = {"composed": "composed (base, then the arm columns inpainted under the arm caption)",
+    titles = {"composed": "composed, joint-composited (default: base joints kept, arm parts re-attached)",
+              "composed_whole_decode": "composed, whole decode (base, then the arm columns inpainted under the arm caption)",
               "joined": "joined sentence generated alone", "base_only": "base only (before the part)",
               "part_only": "arm caption generated alone (what the generator makes of it without a base)"}
     for key, row in comp["rows"].items():

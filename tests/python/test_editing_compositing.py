@@ -1,0 +1,113 @@
+"""Joint compositing (contracts/README.md, "Joint compositing"): kept joints keep their values bit for bit,
+edited parts keep their decoded shape and hang from the kept body's parent joint, frames the edit did not
+reach stay as they were; and a composed chain through the fixture bundle is that composite of its decodes."""
+import numpy as np
+import pytest
+
+from motionscribe import editing
+from motionscribe.api import Bundle
+from motionscribe.editing import EDITING, Segment, composite_parts
+from motionscribe.paths import MODELS_DIR
+
+PARTS = dict(EDITING.body_parts)
+ROOT = sorted(PARTS[EDITING.root_part])
+
+
+def frames(rng, T=12):
+    return rng.normal(size=(T, 18, 2)).astype(np.float32)
+
+
+def edit_of(rng, previous_decode, frames_changed):
+    """A new decode equal to the old one but on `frames_changed`."""
+    decode = previous_decode.copy()
+    decode[frames_changed] = frames(rng, len(frames_changed))
+    return decode
+
+
+@pytest.mark.parametrize("part", [p for p in EDITING.part_names if p != EDITING.root_part])
+def test_a_part_edit_keeps_every_other_joint_and_reattaches_the_part(part):
+    rng = np.random.default_rng(1)
+    previous = frames(rng)
+    changed = [3, 4, 5, 6]
+    decode = edit_of(rng, previous, changed)
+    out = composite_parts(previous, previous, decode, [part])
+    joints = sorted(PARTS[part])
+    others = [j for j in range(18) if j not in joints]
+    assert out[:, others].tobytes() == previous[:, others].tobytes()
+    untouched = [f for f in range(12) if f not in changed]
+    assert out[untouched].tobytes() == previous[untouched].tobytes()
+    parent = EDITING.parents[part]
+    # the part's shape relative to its parent is the new decode's; its parent is where the kept body has it
+    np.testing.assert_allclose(out[changed][:, joints] - previous[changed][:, [parent]],
+                               decode[changed][:, joints] - decode[changed][:, [parent]], atol=1e-6)
+    assert not np.allclose(out[changed][:, joints], previous[changed][:, joints])
+
+
+def test_a_torso_edit_carries_the_kept_parts_to_the_new_torso():
+    rng = np.random.default_rng(2)
+    previous = frames(rng)
+    decode = edit_of(rng, previous, list(range(12)))
+    out = composite_parts(previous, previous, decode, ["torso", "head"])
+    assert out[:, ROOT].tobytes() == decode[:, ROOT].tobytes()
+    head = sorted(PARTS["head"])
+    assert out[:, head].tobytes() == decode[:, head].tobytes()       # edited with the torso: copied
+    for name in ("right arm", "left leg"):
+        joints, parent = sorted(PARTS[name]), EDITING.parents[name]
+        np.testing.assert_allclose(out[:, joints] - decode[:, [parent]], previous[:, joints] - previous[:, [parent]],
+                                   atol=1e-6)
+
+
+def test_every_part_edited_is_the_new_decode_where_it_differs_and_the_previous_motion_elsewhere():
+    rng = np.random.default_rng(3)
+    previous_decode = frames(rng)
+    previous = previous_decode + 0.5          # a motion shown before that is itself a composite
+    decode = edit_of(rng, previous_decode, [7, 8])
+    out = composite_parts(previous, previous_decode, decode, list(EDITING.part_names))
+    assert out[[7, 8]].tobytes() == decode[[7, 8]].tobytes()
+    assert np.delete(out, [7, 8], 0).tobytes() == np.delete(previous, [7, 8], 0).tobytes()
+    # a column without a body part counts as every part
+    assert composite_parts(previous, previous_decode, decode, ["column 7"]).tobytes() == out.tobytes()
+
+
+def test_a_continuation_takes_the_new_frames_as_decoded():
+    rng = np.random.default_rng(4)
+    previous = frames(rng, 8)
+    decode = np.concatenate([previous, frames(rng, 4)])
+    out = composite_parts(previous, previous, decode, list(EDITING.part_names))
+    assert out.tobytes() == decode.tobytes()
+    with pytest.raises(ValueError, match="at least"):
+        composite_parts(previous, previous, decode[:4], ["head"])
+
+
+def test_no_edit_changes_nothing():
+    rng = np.random.default_rng(5)
+    previous = frames(rng)
+    assert composite_parts(previous, previous, previous.copy(), ["right arm"]).tobytes() == previous.tobytes()
+
+
+@pytest.fixture(scope="module")
+def bundle():
+    return Bundle(MODELS_DIR / "fixtures")
+
+
+def test_a_composed_chain_keeps_the_base_joints_outside_its_parts(bundle):
+    prompt = "a person walks while raising the left arm"
+    motion = bundle.chain(prompt, seed=5)
+    whole = bundle.chain(prompt, seed=5, joint_compositing=False)
+    assert whole.decoded is None and motion.decoded.tobytes() == whole.frames.tobytes()
+    assert motion.tokens.tobytes() == whole.tokens.tobytes()
+    gen = bundle.generator("masked_joint2d")
+    kept = bundle.decode(gen["tokenizer"], editing.base_map(motion.tokens, motion.segments, motion.seams))
+    arm = sorted(PARTS["left arm"])
+    others = [j for j in range(18) if j not in arm]
+    assert motion.frames[:, others].tobytes() == kept[:, others].tobytes()
+    assert not np.array_equal(motion.frames, motion.decoded)
+    # the base map is the base tokens on the part's columns
+    (segment,) = motion.segments
+    base = editing.base_map(motion.tokens, motion.segments, motion.seams)
+    assert (base[:, list(segment.columns)] == segment.base_tokens[:, list(segment.columns)]).all()
+
+
+def test_a_plain_chain_is_not_composited(bundle):
+    motion = bundle.chain("walk forward, then bow", seed=3)
+    assert motion.decoded is None
