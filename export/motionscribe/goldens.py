@@ -382,7 +382,36 @@ def build_editing_goldens(bundle_dir: str | Path) -> dict:
     return {"format": FORMAT_VERSION, "spec": "contracts/README.md#editing-chaining-and-composing",
             "bundle": runtime.folder.resolve().relative_to(REPO_ROOT).as_posix(),
             "manifest_sha256": sha256_file(runtime.folder / "manifest.json"), "caption": GOLDEN_CAPTION,
-            "chains": chains, "prefixes": prefixes}
+            "chains": chains, "prefixes": prefixes, "composites": _composite_cases(runtime, masked[0])}
+
+
+# (name, edited body parts) composited over a composed chain's decodes, as contracts/README.md's "Joint compositing"
+COMPOSITES = [("right_arm", ["right arm"]), ("left_leg_and_head", ["left leg", "head"]),
+              ("torso_and_left_arm", ["torso", "left arm"]), ("every_part", None), ("a_column_without_a_part", ["column 7"])]
+
+
+def _composite_cases(runtime, gen: dict) -> list[dict]:
+    """editing.composite_parts on real decodes: the previous tokens' decode D0 (a composition's base map), the new
+    decode D1 (its whole map), and a previous motion P = D0 moved by a per-joint offset (a motion shown before
+    that is itself a composite, so kept joints and the parent offset are told apart), 16 frames from the first
+    one D1 changes at, so every frame-level rule is in them."""
+    from . import editing
+
+    motion = runtime.chain("a person walks while raising the left arm", generator=gen["id"], seed=5,
+                           joint_compositing=False)
+    d1 = motion.frames
+    d0 = runtime.decode(gen["tokenizer"], editing.base_map(motion.tokens, motion.segments, motion.seams))
+    first = int(np.flatnonzero((d1 != d0).any((1, 2)))[0])
+    at = max(0, first - 4)
+    d0, d1 = d0[at: at + 16], d1[at: at + 16]
+    previous = (d0 + np.linspace(-0.2, 0.2, 36, dtype=np.float32).reshape(18, 2)).astype(np.float32)
+    cases = []
+    for name, parts in COMPOSITES:
+        parts = list(editing.EDITING.part_names) if parts is None else parts
+        cases.append({"name": name, "edited": parts, "previous": tensor_json(previous),
+                      "previous_decoded": tensor_json(d0), "decoded": tensor_json(d1),
+                      "frames": tensor_json(editing.composite_parts(previous, d0, d1, parts))})
+    return cases
 
 
 def editing_golden_name(bundle_golden_name: str) -> str:

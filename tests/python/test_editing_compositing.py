@@ -111,3 +111,17 @@ def test_a_composed_chain_keeps_the_base_joints_outside_its_parts(bundle):
 def test_a_plain_chain_is_not_composited(bundle):
     motion = bundle.chain("walk forward, then bow", seed=3)
     assert motion.decoded is None
+
+
+def test_the_composite_goldens_tell_the_rules_apart():
+    import json
+
+    from motionscribe import goldens
+    from motionscribe.goldens import tensor_from_json
+
+    cases = {c["name"]: c for c in json.loads((goldens.GOLDEN_DIR / "fixture_editing.json").read_text())["composites"]}
+    arm = cases["right_arm"]
+    out, previous, decoded = (tensor_from_json(arm[k]) for k in ("frames", "previous", "decoded"))
+    assert not np.array_equal(out, previous) and not np.array_equal(out, decoded)
+    assert (out == previous).all(axis=(1, 2)).any()        # frames the edit did not reach
+    assert cases["every_part"]["frames"] == cases["a_column_without_a_part"]["frames"]

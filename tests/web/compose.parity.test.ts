@@ -6,6 +6,7 @@ import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
 import type { ChainRequest, ChainSegment } from '../../web/engine/api';
+import { compositeParts } from '../../web/engine/compose';
 import { Engine } from '../../web/engine/engine';
 import { chainSplit, composeSplit } from '../../web/engine/promptSplit';
 import { mulberry32, sampleAutoregressive } from '../../web/engine/sampling';
@@ -24,9 +25,10 @@ interface Golden {
     request: { prompt: string; seconds: number | 'auto' } | { segments: { base: string; part: string | null; parts: string[]; seconds: number | 'auto' }[] };
     segments: GoldenSegment[];
     seams: { boundary: number; window: [number, number]; editable: [number, number]; seed: number }[];
-    tokens: number[][]; frame_count: number; frames_head: Tensor; frames_tail: Tensor;
+    tokens: number[][]; frame_count: number; frames_head: Tensor; frames_tail: Tensor; decoded_head?: Tensor; decoded_tail?: Tensor;
   }[];
   prefixes: { name: string; generator: string; seed: number; settings: Settings; n_tokens: number | null; prefix: number[]; tokens: number[] }[];
+  composites: { name: string; edited: string[]; previous: Tensor; previous_decoded: Tensor; decoded: Tensor; frames: Tensor }[];
 }
 
 const ROOT = path.resolve(__dirname, '../..');
@@ -72,6 +74,20 @@ describe('chains and compositions (fixture_editing.json)', () => {
     expect(result.frameCount).toBe(c.frame_count);
     expectClose(result.frames.subarray(0, 8 * VALUES_PER_FRAME), c.frames_head, 'first 8 frames');
     expectClose(result.frames.subarray(result.frames.length - 8 * VALUES_PER_FRAME), c.frames_tail, 'last 8 frames');
+    // A composition's frames are a joint composite; the whole decode comes beside them.
+    expect(result.decoded !== undefined, 'a whole decode beside a composite').toBe(c.decoded_head !== undefined);
+    if (c.decoded_head && c.decoded_tail && result.decoded) {
+      expectClose(result.decoded.subarray(0, 8 * VALUES_PER_FRAME), c.decoded_head, 'first 8 decoded frames');
+      expectClose(result.decoded.subarray(result.decoded.length - 8 * VALUES_PER_FRAME), c.decoded_tail, 'last 8 decoded frames');
+    }
+  });
+});
+
+describe('joint compositing (fixture_editing.json composites)', () => {
+  it.each(golden.composites.map((c) => [c.name, c] as const))('%s gives the Python frames bit for bit', (_name, c) => {
+    const f32 = (t: Tensor) => Float32Array.from(t.data);
+    const out = compositeParts(f32(c.previous), f32(c.previous_decoded), f32(c.decoded), c.edited);
+    expect(Array.from(out)).toEqual(Array.from(f32(c.frames)));
   });
 });
 

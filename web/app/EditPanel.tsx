@@ -10,8 +10,9 @@ import type { EditProvenance } from '../export/motionJson';
 import { resolveSampling } from '../engine/samplingSettings';
 import type { EngineClient } from '../worker/client';
 import { CompositionTimeline } from './CompositionTimeline';
+import { COMPOSITING } from '../contracts/editing';
 import {
-  canRedo, canUndo, changedFrames, current, editableMask, extendedMap, newStack, partNames, push, redo, stepsFor, undo, type EditStack,
+  canRedo, canUndo, changedFrames, current, editableMask, editedFrames, extendedMap, newStack, partNames, push, redo, stepsFor, undo, type EditStack,
 } from './editing';
 import { describeError } from './errors';
 import type { Motion } from './motion';
@@ -61,6 +62,7 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   const [seed, setSeed] = useState((source?.request.seed ?? 0) + 1);
   const [extraSeconds, setExtraSeconds] = useState(2);
   const [busy, setBusy] = useState(false);
+  const [jointCompositing, setJointCompositing] = useState(COMPOSITING.default);
 
   const encoder = manifest?.generators.find((g) => g.kind === 'masked');
   if (!state || !stack) {
@@ -131,15 +133,17 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
     : masked ? windowProblem(spec, timeSteps - lo) : null;
   const spanProblem = !masked ? EDIT_UNAVAILABLE : empty ? 'Select at least one step.' : windowProblem(spec, hi - lo);
 
-  async function run(next: GenerateRequest, edit: Omit<EditProvenance, 'token_count' | 'prompt' | 'seed'>,
+  /** `edited`: the body parts the edit regenerates (every column's name for a span, a tail or a continuation). */
+  async function run(next: GenerateRequest, edit: Omit<EditProvenance, 'token_count' | 'prompt' | 'seed'>, edited: readonly string[],
     describe: (changed: ReturnType<typeof changedFrames>) => string) {
     if (!client || !stack) return;
     setBusy(true);
     try {
       const made = await client.generate(next);
       // The segments of a chain stay where they were: every edit here keeps the steps before it.
-      const kept = result.composition && { ...made, composition: result.composition };
-      const shown = kept ?? made;
+      const shown: GenerateResult = {
+        ...made, ...editedFrames(result, made.frames, edited, jointCompositing), ...(result.composition && { composition: result.composition }),
+      };
       const changed = changedFrames(result.frames, shown.frames, VALUES_PER_FRAME);
       const pushed = push(stack, { result: shown, request: next, changed, edit: { ...edit, prompt: text, seed, token_count: shown.tokens.length / C } });
       setStack(pushed);
@@ -156,6 +160,7 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   function resampleSpan() {
     void run({ ...base, tokenCount: undefined, inpaint: { tokens: result.tokens.slice(), editable: mask } },
       { kind: 'resample', start_step: lo, end_step: hi, parts: columns.length ? columns.map((c) => names[c]) : [...names] },
+      columns.length ? columns.map((c) => names[c]) : names,
       (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
   }
 
@@ -164,14 +169,14 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
       ? { ...base, tokenCount: undefined, inpaint: { tokens: result.tokens.slice(), editable: editableMask(timeSteps, C, { start: lo, end: timeSteps, columns: [] }) } }
       // Autoregressive: the first lo codes written as they are, the rest drawn; a fixed length stays that length.
       : { ...base, prefix: result.tokens.slice(0, lo), tokenCount: request.seconds === 'auto' && request.tokenCount === undefined ? undefined : timeSteps };
-    void run(next, { kind: 'resample_from', start_step: lo }, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
+    void run(next, { kind: 'resample_from', start_step: lo }, names, (changed) => `Regenerated from step ${lo} (the first ${lo} tokens kept), seed ${seed}: ${framesText(changed)}`);
   }
 
   function continueMotion() {
     const next: GenerateRequest = masked
       ? { ...base, tokenCount: undefined, inpaint: extendedMap(result.tokens, C, extra) }
       : { ...base, prefix: result.tokens.slice(), tokenCount: timeSteps + extra };
-    void run(next, { kind: 'continue', start_step: timeSteps, end_step: timeSteps + extra }, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
+    void run(next, { kind: 'continue', start_step: timeSteps, end_step: timeSteps + extra }, names, () => `Continued by ${extra} steps (${(extra * downsample / fps).toFixed(1)} s); every earlier token kept, seed ${seed}.`);
   }
 
   function move(next: EditStack<EditState>, verb: string) {
@@ -222,6 +227,11 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
             </label>
           ))}
         </div>
+        <label title="The decoder mixes the columns, so regenerating one part's tokens moves the others' joints a little. Ticked: the joints outside the edited parts stay exactly where they were and the edited parts are re-attached to them (contracts/README.md, Joint compositing). Unticked: the whole motion as decoded.">
+          <input type="checkbox" checked={jointCompositing} data-testid="edit-joint-compositing"
+            onChange={(e) => setJointCompositing(e.target.checked)} />
+          {' '}Joint compositing: keep the other parts' joints
+        </label>
       </fieldset>
       <div className="row">
         <label className="field wide">

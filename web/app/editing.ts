@@ -2,6 +2,7 @@
 // (a token-step span and a set of token-map columns) becomes the inpainting mask over [timeSteps x columns],
 // decoded frames before and after an edit give the changed frame range, and an undo/redo stack keeps edits.
 import { columnPartNames } from '../contracts/editing';
+import { compositeParts } from '../engine/compose';
 
 /** A body-part name for each column, from the tokenizer's joint groups (contracts/editing.json body_parts). */
 export const partNames = columnPartNames;
@@ -95,4 +96,16 @@ export function extendedMap(tokens: Int32Array, columns: number, extra: number):
 /** Token steps for `seconds` more motion (at least one). */
 export function stepsFor(seconds: number, fps: number, downsample: number): number {
   return Math.max(1, Math.round((seconds * fps) / downsample));
+}
+
+/**
+ * The frames an edit shows (contracts/README.md, "Joint compositing"): with `composite`, the joints outside
+ * the `edited` parts from the motion shown before and the edited parts re-attached to it, on the frames the
+ * new decode changed; without it (or when the edit made a shorter motion, an autoregressive rewrite), the
+ * new decode as it is. `decoded` is kept beside a composite, so the next edit compares decodes with decodes.
+ */
+export function editedFrames(previous: { frames: Float32Array; decoded?: Float32Array }, decoded: Float32Array,
+  edited: readonly string[], composite: boolean): { frames: Float32Array; decoded?: Float32Array } {
+  if (!composite || decoded.length < previous.frames.length) return { frames: decoded };
+  return { frames: compositeParts(previous.frames, previous.decoded ?? previous.frames, decoded, edited), decoded };
 }

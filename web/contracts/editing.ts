@@ -2,9 +2,11 @@
 // contract (contracts/editing.json; rules in contracts/README.md, "Editing, chaining and composing").
 import editing from '../../contracts/editing.json';
 
-export interface BodyPart { name: string; joints: readonly number[] }
+/** `parent`: the root part's joint the part hangs from (null: the root part itself), for joint compositing. */
+export interface BodyPart { name: string; joints: readonly number[]; parent: number | null }
 
 export const BODY_PARTS: readonly BodyPart[] = editing.body_parts;
+export const COMPOSITING: { root_part: string; default: boolean } = editing.compositing;
 export const CHAIN = editing.chain;
 export const COMPOSE = editing.compose;
 

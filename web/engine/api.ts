@@ -41,6 +41,8 @@ export interface ChainRequest extends SamplingSettings {
   segments: ChainSegment[];
   generator?: string;
   seed: number;
+  /** Joint compositing of a composition (contracts/README.md, "Joint compositing"); contracts/editing.json's default when absent. */
+  jointCompositing?: boolean;
 }
 
 /** Where a chain segment landed in the token map and the frames: steps [startStep, endStep), frames likewise. */
@@ -74,6 +76,8 @@ export interface GenerateResult {
   timings: { text_ms: number; generate_ms: number; decode_ms: number; total_ms: number };
   /** Chained or composed results: the segments, their part columns and the seams. */
   composition?: Composition;
+  /** The tokens' whole decode when `frames` is a joint composite (a composition, or a part edit in the app). */
+  decoded?: Float32Array;
   /** How the prompt was understood; absent for a bundle without an understanding file, and for chains. */
   understood?: Understood;
 }

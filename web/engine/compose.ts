@@ -2,7 +2,7 @@
 // composing"): each segment from its base prompt, its part columns inpainted under its part prompt, the
 // segments' maps joined along time and every seam in-betweened unconditionally. Only the sampler of
 // sampling.ts draws, each call from its own seeded PRNG, so a seed gives export/motionscribe/editing.py's tokens.
-import { CHAIN } from '../contracts/editing';
+import { BODY_PARTS, CHAIN, COMPOSITING } from '../contracts/editing';
 import type { MaskedRequest } from './generators';
 import { mulberry32, type SamplingOptions } from './sampling';
 import type { TextCondition } from './text';
@@ -66,6 +66,8 @@ export interface MaskedSampler {
 export interface ChainTokens {
   /** Flat [sum of lengths, columns] codes: may exceed the generator's max_tokens (decode it whole). */
   tokens: Int32Array;
+  /** `tokens` with each composed segment's part columns as its base made them (baseMap); null without a part. */
+  baseTokens: Int32Array | null;
   seeds: ReturnType<typeof chainSeeds>;
   seams: SeamWindow[];
 }
@@ -80,14 +82,18 @@ export async function generateChain(segments: readonly PlannedSegment[], columns
   opts: SamplingOptions & { steps: number }, sampler: MaskedSampler): Promise<ChainTokens> {
   const seeds = chainSeeds(seed, segments.length);
   const maps: Int32Array[] = [];
+  const composed: { start: number; base: Int32Array; columns: readonly number[] }[] = [];
+  let start = 0;
   for (const [i, segment] of segments.entries()) {
     let map = await sampler.generate(segment.base, { length: segment.length, steps: opts.steps }, opts, mulberry32(seeds.base[i]));
     if (segment.part) {
+      composed.push({ start, base: map, columns: segment.part.columns });
       map = await sampler.generate(segment.part.text, {
         length: segment.length, steps: opts.steps, kept: map, editable: columnMask(segment.length, columns, segment.part.columns),
       }, opts, mulberry32(seeds.part[i]));
     }
     maps.push(map);
+    start += segment.length;
   }
   const tokens = new Int32Array(maps.reduce((n, m) => n + m.length, 0));
   maps.reduce((at, m) => (tokens.set(m, at), at + m.length), 0);
@@ -103,7 +109,8 @@ export async function generateChain(segments: readonly PlannedSegment[], columns
     }, seamOpts, mulberry32(seeds.seams[j]));
     tokens.set(window, w.windowStart * columns);
   }
-  return { tokens, seeds, seams };
+  const ran = seams.filter((w) => w.endStep > w.startStep);
+  return { tokens, baseTokens: composed.length ? baseMap(tokens, columns, composed, ran) : null, seeds, seams };
 }
 
 /**
@@ -124,4 +131,67 @@ export function inpaintWindow(editable: Uint8Array, columns: number, maxTokens: 
   if (first < 0 || last - first + 1 > width) return null;
   const start = Math.max(0, Math.min(steps - width, first - Math.floor((width - (last - first + 1)) / 2)));
   return { start, end: start + width };
+}
+
+/**
+ * Joint compositing (contracts/README.md, "Joint compositing"), flat [T, 18, 2] frames: where `decoded`
+ * differs from `previousDecoded` (bit for bit), the kept parts come from `previous` and the edited parts from
+ * `decoded`, every non-root part moved so its parent joint sits where the body (the root part, kept or
+ * edited) has it; every other frame is `previous` as it was, and frames past its end (a continuation) are
+ * `decoded`'s. A name in `edited` that is no body part (a column without one) counts as every part.
+ * Float32 arithmetic as export/motionscribe/editing.py's composite_parts, so both give the same bits.
+ */
+export function compositeParts(previous: Float32Array, previousDecoded: Float32Array, decoded: Float32Array,
+  edited: readonly string[]): Float32Array {
+  const perFrame = 18 * 2;
+  if (previous.length !== previousDecoded.length || decoded.length < previous.length || previous.length % perFrame !== 0) {
+    throw new Error(`Compositing needs the previous frames and decode of one length and a new decode at least as long (${previous.length}, ${previousDecoded.length}, ${decoded.length} values)`);
+  }
+  const names = BODY_PARTS.map((p) => p.name);
+  const chosen = new Set(edited.every((e) => names.includes(e)) ? edited : names);
+  const out = new Float32Array(decoded.length);
+  out.set(previous);
+  out.set(decoded.subarray(previous.length), previous.length);
+  if (chosen.size === 0) return out;
+  const newBits = new Uint32Array(decoded.buffer, decoded.byteOffset, previous.length);
+  const oldBits = new Uint32Array(previousDecoded.buffer, previousDecoded.byteOffset, previousDecoded.length);
+  const rootEdited = chosen.has(COMPOSITING.root_part);
+  const body = rootEdited ? decoded : previous;
+  for (let f = 0; f < previous.length / perFrame; f++) {
+    const at = f * perFrame;
+    let differs = false;
+    for (let i = at; i < at + perFrame && !differs; i++) differs = newBits[i] !== oldBits[i];
+    if (!differs) continue;
+    for (const part of BODY_PARTS) {
+      const fromDecode = part.name === COMPOSITING.root_part ? rootEdited : chosen.has(part.name);
+      const source = fromDecode ? decoded : previous;
+      const copied = part.parent === null || fromDecode === rootEdited;
+      for (const j of part.joints) {
+        for (let k = 0; k < 2; k++) {
+          const v = source[at + 2 * j + k];
+          if (copied) out[at + 2 * j + k] = v;
+          else {
+            const p = at + 2 * part.parent! + k;
+            out[at + 2 * j + k] = Math.fround(v + Math.fround(body[p] - source[p]));
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
+/** The chained map with every composed segment's part columns set back to its base tokens, except on the steps a seam regenerated. */
+export function baseMap(tokens: Int32Array, columns: number, segments: readonly { start: number; base: Int32Array; columns: readonly number[] }[],
+  seams: readonly SeamWindow[]): Int32Array {
+  const out = tokens.slice();
+  const inSeam = new Uint8Array(tokens.length / columns);
+  for (const w of seams) inSeam.fill(1, w.startStep, w.endStep);
+  for (const s of segments) {
+    for (let t = 0; t < s.base.length / columns; t++) {
+      if (inSeam[s.start + t]) continue;
+      for (const c of s.columns) out[(s.start + t) * columns + c] = s.base[t * columns + c];
+    }
+  }
+  return out;
 }

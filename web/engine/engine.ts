@@ -5,8 +5,8 @@ import {
   GenerateRequestError, TextInputError, type ChainRequest, type GenerateProgress, type GenerateRequest, type GenerateResult,
   type LoadProgress, type ReconstructRequest, type ReconstructResult, type Understood,
 } from './api';
-import { CHAIN, columnPartNames } from '../contracts/editing';
-import { chainCalls, generateChain, inpaintWindow, type PlannedSegment } from './compose';
+import { CHAIN, COMPOSITING, columnPartNames } from '../contracts/editing';
+import { chainCalls, compositeParts, generateChain, inpaintWindow, type PlannedSegment } from './compose';
 import { partsNamed } from './promptSplit';
 import { tokenCountForSeconds, tokenTiming } from './duration';
 import {
@@ -274,7 +274,12 @@ export class Engine {
     const generated = now();
 
     onProgress({ stage: 'decode', done: 0, total: 1 });
-    const frames = await tokenizer.decode(chain.tokens);
+    const decoded = await tokenizer.decode(chain.tokens);
+    // A composition's kept joints as its base map decodes them, its parts re-attached (compose.ts compositeParts).
+    const composite = chain.baseTokens && (req.jointCompositing ?? COMPOSITING.default);
+    const kept = composite ? await tokenizer.decode(chain.baseTokens!) : null;
+    const edited = [...new Set(planned.flatMap((p) => p.part?.columns.map((c) => names[c]) ?? []))];
+    const frames = kept ? compositeParts(kept, kept, decoded, edited) : decoded;
     const end = now();
     onProgress({ stage: 'decode', done: 1, total: 1 });
     const ds = tokenizerSpec.downsample;
@@ -297,7 +302,7 @@ export class Engine {
     }));
     return {
       frames, frameCount: frames.length / VALUES_PER_FRAME, fps: this.manifest.motion.fps, tokens: chain.tokens, columns: C,
-      generator: spec.id, seed: req.seed, composition: { segments, seams },
+      generator: spec.id, seed: req.seed, composition: { segments, seams }, ...(kept && { decoded }),
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
     };
   }
