@@ -393,16 +393,16 @@ COMPOSITES = [("right_arm", ["right arm"]), ("left_leg_and_head", ["left leg", "
 def _composite_cases(runtime, gen: dict) -> list[dict]:
     """editing.composite_parts on real decodes: the previous tokens' decode D0 (a composition's base map), the new
     decode D1 (its whole map), and a previous motion P = D0 moved by a per-joint offset (a motion shown before
-    that is itself a composite, so kept joints and the parent offset are told apart), 16 frames from the first
-    one D1 changes at, so every frame-level rule is in them."""
+    that is itself a composite, so kept joints and the parent offset are told apart), the 16 frames up to 4 past
+    the last one D1 changes (in the plain segment after the composed one), so every frame-level rule is in them."""
     from . import editing
 
-    motion = runtime.chain("a person walks while raising the left arm", generator=gen["id"], seed=5,
+    motion = runtime.chain("a person walks while raising the left arm, then bows", generator=gen["id"], seed=5,
                            joint_compositing=False)
     d1 = motion.frames
     d0 = runtime.decode(gen["tokenizer"], editing.base_map(motion.tokens, motion.segments, motion.seams))
-    first = int(np.flatnonzero((d1 != d0).any((1, 2)))[0])
-    at = max(0, first - 4)
+    last = int(np.flatnonzero((d1 != d0).any((1, 2)))[-1])
+    at = min(len(d1) - 16, last - 11)
     d0, d1 = d0[at: at + 16], d1[at: at + 16]
     previous = (d0 + np.linspace(-0.2, 0.2, 36, dtype=np.float32).reshape(18, 2)).astype(np.float32)
     cases = []
