@@ -1,6 +1,25 @@
 // Span and part editing (issue #17 item 1) on the fixture bundle's masked generator: only the selected
-// token steps x body part change, and undo/redo restore either token map exactly.
+// token steps x body part change, and undo/redo restore either token map exactly; with joint compositing
+// (contracts/README.md) every joint outside the edited part keeps its value in the exported motion JSON.
+import { readFileSync } from 'node:fs';
 import { expect, test, type Page } from '@playwright/test';
+
+type Frames = ([number, number] | null)[][];
+
+/** The frames of the motion JSON the export panel downloads. */
+async function exportedFrames(page: Page): Promise<Frames> {
+  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
+  return JSON.parse(readFileSync((await file.path())!, 'utf8')).frames;
+}
+
+/** [frame, joint] pairs whose values differ between two exports, for joints in `joints` or (outside) not in it. */
+function differing(a: Frames, b: Frames, joints: readonly number[], inside: boolean): [number, number][] {
+  const out: [number, number][] = [];
+  a.forEach((frame, f) => frame.forEach((xy, j) => {
+    if (joints.includes(j) === inside && JSON.stringify(xy) !== JSON.stringify(b[f][j])) out.push([f, j]);
+  }));
+  return out;
+}
 
 async function tokens(page: Page): Promise<number[]> {
   const attr = await page.getByTestId('edit-panel').getAttribute('data-tokens');
@@ -69,4 +88,43 @@ test('a span and one body part regenerate alone; undo and redo restore the token
   await expect(panel).toHaveAttribute('data-edit-index', '1');
   expect(await tokens(page)).toEqual(after);
   await expect(page.getByTestId('generated')).toHaveAttribute('data-digest', digestAfter!);
+});
+
+test('a part edit keeps every other joint of the exported motion identical; unticked, the whole decode moves them', async ({ page }) => {
+  await page.goto('/?models=fixtures');
+  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
+  await page.getByLabel('Generator').selectOption('masked_joint2d');
+  await page.getByRole('radio').nth(1).check();
+  await page.getByLabel('Seconds').fill('4');
+  await page.getByRole('spinbutton', { name: 'Seed' }).fill('7');
+  await page.getByLabel('Describe a motion').fill('a person walks forward and waves');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const panel = page.getByTestId('edit-panel');
+  await expect(panel).toHaveAttribute('data-columns', '6');
+  const before = await exportedFrames(page);
+  const rightArm = [2, 3, 4];   // contracts/editing.json body_parts
+
+  const compositing = panel.getByTestId('edit-joint-compositing');
+  await expect(compositing).toBeChecked();     // the contract's default
+  await panel.getByLabel('Edit from step').fill('4');
+  await panel.getByLabel('Edit to step').fill('12');
+  await panel.getByLabel('right arm').check();
+  await panel.getByLabel('Edit variant').fill('321');
+  await panel.getByRole('button', { name: 'Resample selection' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '1');
+  const composited = await exportedFrames(page);
+  expect(composited.length).toBe(before.length);
+  expect(differing(before, composited, rightArm, false), 'joints outside the right arm').toEqual([]);
+  expect(differing(before, composited, rightArm, true).length, 'right arm joints changed').toBeGreaterThan(0);
+  const editedTokens = await panel.getAttribute('data-tokens');
+
+  // The same edit decoded whole: the same tokens, but the decoder's column mixing moves other joints too.
+  await panel.getByRole('button', { name: 'Undo' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '0');
+  await compositing.uncheck();
+  await panel.getByRole('button', { name: 'Resample selection' }).click();
+  await expect(panel).toHaveAttribute('data-edit-index', '1');
+  expect(await panel.getAttribute('data-tokens')).toBe(editedTokens);
+  const whole = await exportedFrames(page);
+  expect(differing(before, whole, rightArm, false).length, 'joints outside the right arm, decoded whole').toBeGreaterThan(0);
 });
