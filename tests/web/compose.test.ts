@@ -3,9 +3,9 @@
 // in-betweened only inside their windows, the whole map decoded once; and the requests it refuses.
 import path from 'node:path';
 import { beforeAll, describe, expect, it } from 'vitest';
-import { CHAIN } from '../../web/contracts/editing';
+import { BODY_PARTS, CHAIN } from '../../web/contracts/editing';
 import { GenerateRequestError, TextInputError, type ChainRequest, type GenerateRequest } from '../../web/engine/api';
-import { chainSeeds, columnMask, inpaintWindow, seamWindows } from '../../web/engine/compose';
+import { chainSeeds, columnMask, compositeParts, inpaintWindow, seamWindows } from '../../web/engine/compose';
 import { Engine } from '../../web/engine/engine';
 import { fileLoader } from './fileLoader';
 
@@ -77,6 +77,18 @@ describe('engine.chain on the fixture bundle', () => {
     expect(Array.from(chained.tokens)).toEqual(Array.from(composed.tokens));
     for (let i = 0; i < base.tokens.length; i++) if (i % C !== RIGHT_ARM) expect(chained.tokens[i]).toBe(base.tokens[i]);
     expect(chained.composition!.segments[0].part).toEqual({ text: 'waving the right hand', parts: ['right arm'], columns: [RIGHT_ARM], seed: 8 });
+    // Joint compositing (the contract's default): the base's joints outside the right arm bit for bit, the whole decode beside them.
+    expect(Array.from(chained.decoded!)).toEqual(Array.from(composed.frames));
+    expect(Array.from(chained.frames)).not.toEqual(Array.from(composed.frames));   // the fixture decoder mixes columns too
+    expect(Array.from(chained.frames)).toEqual(Array.from(compositeParts(base.frames, base.frames, composed.frames, ['right arm'])));
+    const arm = BODY_PARTS.find((p) => p.name === 'right arm')!.joints;
+    for (let i = 0; i < base.frames.length; i++) if (!arm.includes(Math.floor((i % 36) / 2))) expect(chained.frames[i]).toBe(base.frames[i]);
+    const whole = await engine.chain({
+      ...settings, seed: 7, jointCompositing: false,
+      segments: [{ text: 'a person walks forward', seconds: 3, part: { text: 'waving the right hand', parts: ['right arm'] } }],
+    });
+    expect(whole.decoded).toBeUndefined();
+    expect(Array.from(whole.frames)).toEqual(Array.from(composed.frames));
   });
 
   it('a chain past max_tokens: segments as generated alone outside the seams, seams only inside their windows, decoded whole', async () => {
