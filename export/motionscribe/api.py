@@ -198,6 +198,18 @@ class Bundle:
         return editing.generate_chain(self, editing.segments_of(prompt, seconds), gen, settings, seed,
                                       joint_compositing=joint_compositing)
 
+    def edit(self, motion: GeneratedMotion, prompt: str, *, steps: tuple[int, int] | None = None,
+             parts: Sequence[str] = (), seed: int = 0, joint_compositing: bool | None = None, **sampling_overrides):
+        """Span and part editing of a masked generator's motion, as the app's edit panel resamples a selection:
+        token steps [start, end) (None: all) of `parts` (body part names; none: every column) regenerated under
+        `prompt`, every other token kept, the frames joint-composited (contracts/README.md, "Joint compositing";
+        joint_compositing=False for the whole decode). Returns an editing.EditedMotion whose provenance adds a
+        "resample" edit. See motionscribe.editing.edit_parts."""
+        from . import editing
+
+        return editing.edit_parts(self, motion, prompt, steps=steps, parts=parts, seed=seed,
+                                  joint_compositing=joint_compositing, **sampling_overrides)
+
     def request_token_count(self, gen: dict, seconds: float | str,
                             token_count: int | None) -> tuple[int | None, float | None]:
         """A request's duration as (token count or None for auto, clamped_from): an exact token_count in

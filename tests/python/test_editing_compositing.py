@@ -125,3 +125,44 @@ def test_the_composite_goldens_tell_the_rules_apart():
     assert not np.array_equal(out, previous) and not np.array_equal(out, decoded)
     assert (out == previous).all(axis=(1, 2)).any()        # frames the edit did not reach
     assert cases["every_part"]["frames"] == cases["a_column_without_a_part"]["frames"]
+
+
+def test_bundle_edit_regenerates_the_selection_and_keeps_the_other_joints(bundle):
+    import json
+
+    import jsonschema
+
+    from motionscribe.paths import REPO_ROOT
+    from motionscribe.requests import RequestError
+
+    motion = bundle.generate("a person walks forward", generator="masked_joint2d", seed=3, token_count=12)
+    edited = bundle.edit(motion, "waving the right hand", steps=(2, 8), parts=["right arm"], seed=9)
+    whole = bundle.edit(motion, "waving the right hand", steps=(2, 8), parts=["right arm"], seed=9,
+                        joint_compositing=False)
+    gen = bundle.generator("masked_joint2d")
+    column = editing.part_columns(["right arm"], bundle.tokenizer(gen["tokenizer"]).get("joint_groups"), 6)[0]
+    selected = np.zeros(motion.tokens.shape, bool)
+    selected[2:8, column] = True
+    assert (edited.tokens[~selected] == motion.tokens[~selected]).all() and (edited.tokens != motion.tokens).any()
+    assert edited.tokens.tobytes() == whole.tokens.tobytes() and whole.decoded is None
+    assert edited.decoded.tobytes() == whole.frames.tobytes()
+    arm = sorted(PARTS["right arm"])
+    others = [j for j in range(18) if j not in arm]
+    assert edited.frames[:, others].tobytes() == motion.frames[:, others].tobytes()
+    assert not np.array_equal(whole.frames[:, others], motion.frames[:, others])   # the decoder's column mixing
+    # a second edit composites against the first one's whole decode, so the arm's earlier frames stay put
+    again = bundle.edit(edited, "a person bows", steps=(10, 12), parts=["left leg"], seed=4)
+    assert again.frames[:, arm].tobytes() == edited.frames[:, arm].tobytes()
+    assert again.provenance["edits"][-1] == {"kind": "resample", "start_step": 10, "end_step": 12,
+                                             "parts": ["left leg"], "prompt": "a person bows", "seed": 4,
+                                             "token_count": 12}
+    schema = jsonschema.Draft7Validator(json.loads((REPO_ROOT / "contracts" / "motion.schema.json").read_text()))
+    document = {"format": "motionscribe.motion", "format_version": 1, "fps": again.fps, "y_axis": "down",
+                "frames": again.frames[:1].tolist(), "provenance": again.provenance}
+    assert not [e.message for e in schema.iter_errors(document)]
+    with pytest.raises(RequestError, match="masked generator"):
+        bundle.edit(bundle.generate("a person bows", generator="ar_conv2d", seed=1), "a person bows")
+    with pytest.raises(RequestError, match="within 0..12"):
+        bundle.edit(motion, "a person bows", steps=(5, 5))
+    with pytest.raises(RequestError, match="Unknown body part"):
+        bundle.edit(motion, "a person bows", parts=["tail"])
