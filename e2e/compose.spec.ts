@@ -86,6 +86,7 @@ test('"walk while waving the right hand" makes a base row and a part row; the ba
   await page.getByRole('button', { name: 'Generate' }).click();
   await waitFor(page, 'Generated');
   const base = await tokens(page);
+  const baseFrames: ([number, number] | null)[][] = (await motionJson(page)).frames;
 
   await page.getByLabel('Describe a motion').fill('a person walks forward while waving the right hand');
   const chain = page.getByTestId('chain-panel');
@@ -117,6 +118,13 @@ test('"walk while waving the right hand" makes a base row and a part row; the ba
     else if (composed[i] !== base[i]) armChanged++;
   }
   expect(armChanged).toBeGreaterThan(0);
+  // Joint compositing (contracts/README.md): every joint outside the right arm as the base alone has it, value for value.
+  const rightArm = [2, 3, 4];
+  const composedFrames: ([number, number] | null)[][] = (await motionJson(page)).frames;
+  expect(composedFrames.length).toBe(baseFrames.length);
+  const moved = composedFrames.flatMap((frame, f) => frame.flatMap((xy, j) => (
+    !rightArm.includes(j) && JSON.stringify(xy) !== JSON.stringify(baseFrames[f][j]) ? [[f, j]] : [])));
+  expect(moved, 'joints outside the right arm that moved').toEqual([]);
 });
 
 test('the AR generator continues keeping every token and resamples from a step; chaining and span editing are greyed', async ({ page }) => {
