@@ -24,6 +24,7 @@ import { PromptForm } from './PromptForm';
 import { ReconstructPanel } from './ReconstructPanel';
 import { isReload, readDraft, sameForm, samplingFields, saveDraft, toRequest, type FormValues } from './settings';
 import { StatusLine, type Status } from './StatusLine';
+import { UnderstoodAs } from './UnderstoodAs';
 import { useEngine } from './useEngine';
 
 const INITIAL: FormValues = { text: '', generator: '', duration: 'auto', seconds: 4, seed: 42, ...samplingFields() };
@@ -244,6 +245,8 @@ export function App() {
         busy={busy}
         onGenerate={generate}
       />
+      <UnderstoodAs client={client} ready={bundle.state === 'ready'} text={values.text}
+        onPick={(text) => setValues((v) => ({ ...v, text }))} />
       <StatusLine
         status={status}
         onDismiss={() => setStatus({ kind: 'idle', message: manifest ? 'Ready.' : 'No model bundle loaded.' })}

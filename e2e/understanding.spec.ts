@@ -1,0 +1,59 @@
+// "Understood as" under the prompt, on the shipped bandai bundle (the fixture bundle's hashed text encoder has
+// no meaning to read): the line for a known motion, the out-of-domain warning with what the models know and
+// one-click suggestions, the English-only message, and that generating stays possible.
+import { expect, test, type Page } from '@playwright/test';
+
+async function waitForReady(page: Page) {
+  const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
+  const error = page.getByTestId('error');
+  await expect(ready.or(error)).toBeVisible({ timeout: 120_000 });
+  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
+}
+
+test('the prompt is read as a known motion, or said plainly to be outside what the models know', async ({ page }) => {
+  test.setTimeout(240_000);
+  await page.goto('/?models=bandai');
+  await waitForReady(page);
+  const prompt = page.getByLabel('Describe a motion');
+  const understood = page.getByTestId('understood');
+
+  // An empty prompt offers the example prompts; picking one fills the prompt, which reads as in domain.
+  const examples = page.getByTestId('examples').getByRole('button');
+  await expect(examples.first()).toBeVisible();
+  const example = (await examples.first().textContent())!;
+  await examples.first().click();
+  await expect(prompt).toHaveValue(example);
+  await expect(understood).toHaveAttribute('data-in-domain', 'true');
+  await expect(understood).toContainText('Understood as:');
+
+  await prompt.fill('a person walks backward');
+  await expect(understood).toContainText('Understood as: walking backward');
+
+  await prompt.fill('a person kicks');
+  await expect(understood).toContainText('weakly supported');
+
+  await prompt.fill('una persona camina hacia adelante');
+  await expect(understood).toHaveAttribute('data-in-domain', 'false');
+  await expect(understood).toContainText('does not look English');
+
+  await prompt.fill('do jumping jacks in the park');
+  await expect(understood).toHaveAttribute('data-in-domain', 'false');
+  await expect(understood).toContainText('not trained on motion like this');
+  await expect(understood).toContainText('It knows: ');
+  await expect(understood).toContainText('walking forward');
+
+  // The user can still generate: the prompt and the warning stay.
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
+  await expect(done).toBeVisible();
+  await expect(prompt).toHaveValue('do jumping jacks in the park');
+  await expect(understood).toHaveAttribute('data-in-domain', 'false');
+
+  // A suggestion is one click: it becomes the prompt and reads as in domain.
+  const suggestion = understood.getByRole('button').first();
+  const text = (await suggestion.textContent())!;
+  await suggestion.click();
+  await expect(prompt).toHaveValue(text);
+  await expect(understood).toHaveAttribute('data-in-domain', 'true');
+});
