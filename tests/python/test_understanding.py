@@ -137,6 +137,8 @@ def test_shipped_file_matches_its_results_and_meets_the_calibration_goals(shippe
     assert cal["in_domain"] >= 100 and cal["out_of_domain"] >= 100
     assert cal["in_domain_pass"] >= 0.95
     manifest = json.loads((BANDAI / "manifest.json").read_text())
+    assert manifest.get("understanding", {}).get("file") == "understanding.json", \
+        "the bundle manifest lost its understanding entry (a rebuild?): rerun python -m motionscribe.eval.understanding"
     assert shipped.data["encoder"]["sha256"] == manifest["text_encoder"]["onnx"]["sha256"]
 
 
