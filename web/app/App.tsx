@@ -196,7 +196,7 @@ export function App() {
     const { files, label } = chosen;
     try {
       const file = await readMotionFiles(files, manifest.motion.fps, exportFraming.fps);
-      const stem = files[0].name.replace(/(\.motion)?\.(json|zip)$/i, '');
+      const stem = files[0].name.replace(/(\.motion)?\.(json|zip|bvh)$/i, '');
       setGenerated({
         motion: file.motion, summary: `${file.format} from ${label}, ${file.motion.frameCount} frames at ${file.motion.fps} fps`,
         name: stem, units: file.units, editKey: ++editKeys,
@@ -265,7 +265,7 @@ export function App() {
           <div className="row">
             <label className="field">
               <span>Open a motion or keypoint file (JSON or zip)</span>
-              <input type="file" multiple accept=".json,.zip,application/json,application/zip" disabled={!manifest} onChange={openFile} />
+              <input type="file" multiple accept=".json,.zip,.bvh,application/json,application/zip" disabled={!manifest} onChange={openFile} />
             </label>
             {generated?.shareUrl && <button type="button" onClick={() => copyLink(generated.shareUrl!)}>Copy link</button>}
           </div>
