@@ -2,6 +2,7 @@
 // dist/widget/ (`npm run build` runs this after the app's build). No React: the element is plain DOM.
 import { readFileSync } from 'node:fs';
 import { defaultClientConditions, defineConfig } from 'vite';
+import { precompiledAjv } from './scripts/lib/precompiled-ajv.mjs';
 
 const { version } = JSON.parse(readFileSync(new URL('./package.json', import.meta.url), 'utf8')) as { version: string };
 
@@ -13,7 +14,9 @@ export default defineConfig({
   define: { __MOTION_SCRIBE_VERSION__: JSON.stringify(version) },
   // As the app's config: ORT's "extern wasm" build fetches ort-wasm-simd-threaded.{mjs,wasm} from wasmPaths.
   resolve: { conditions: ['onnxruntime-web-use-extern-wasm', ...defaultClientConditions] },
-  worker: { format: 'es' },
+  // Ajv's validators compiled at build time, so pages with a Content Security Policy need no 'unsafe-eval'.
+  plugins: [precompiledAjv()],
+  worker: { format: 'es', plugins: () => [precompiledAjv()] },
   build: {
     outDir: 'dist/widget',
     emptyOutDir: true,
