@@ -23,6 +23,7 @@ from .requests import RequestError, check_prefix, check_prompt, check_prompt_tok
 from .manifest import validate_bundle
 from .onnx_export import session
 from .sampling import SamplerSettings
+from .generated import GeneratedMotion
 from .understanding import Understanding, UnderstoodAs
 
 
@@ -33,25 +34,6 @@ class Text:
     token_states: np.ndarray        # float32 [1, L, H]
     mask: np.ndarray                # int64 [1, L]
     sentence: np.ndarray            # float32 [1, H]
-
-
-@dataclass
-class GeneratedMotion:
-    frames: np.ndarray              # float32 [T, 18, 2], motion units (manifest motion.normalisation)
-    tokens: np.ndarray              # int64 [N, columns]
-    fps: float
-    generator: str
-    seed: int
-    settings: SamplerSettings
-    # The seconds asked for, when they fell outside 1..max_tokens tokens and were clamped to the nearest
-    # (the browser clamps the same way, web/engine/duration.ts); None when the duration was kept as asked.
-    clamped_from: float | None = None
-    # How the prompt was understood (motionscribe.understanding): nearest known content and style, score, and
-    # whether it is inside what the bundle was trained on; None for a bundle without an understanding file.
-    understood_as: UnderstoodAs | None = None
-    # What made it, in the motion file's provenance layout (motionscribe.provenance, contracts/motion.schema.json):
-    # prompt, generator, seed, duration, sampling, bundle; a prefix, chain segments and seams when there were any.
-    provenance: dict | None = None
 
 
 class OutOfDomainWarning(UserWarning):

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from . import sampling, step_functions
-from .api import GeneratedMotion
+from .generated import GeneratedMotion
 from .paths import CONTRACTS_DIR
 from .provenance import chain_provenance
 from .requests import RequestError, check_prompt, check_sampling, check_seed
