@@ -3,11 +3,11 @@
 // public/embed.html and public/widget-demo.html carry it as a <meta> (tests/web/csp.test.ts holds them to it),
 // and e2e/privacy.spec.ts runs a whole session under it, failing on any violation.
 //
-// Scripts, workers and connections come from our own origin only. What the rest needs, found by running:
-// - 'wasm-unsafe-eval': compiling ONNX Runtime's WebAssembly (without it, no model runs).
-// - img-src data: blob:: PNG frames drawn from canvases, and the poster of a <motion-scribe>.
-// - media-src blob:: the video export's preview of its own file.
-// Styles may be inline (React's style attributes, the widget's shadow-root <style>); they load nothing.
+// Scripts, workers and connections come from our own origin only (a module worker's imports count as worker-src).
+// 'wasm-unsafe-eval' lets ONNX Runtime compile its WebAssembly: without it, no model runs (tried: ORT then reports
+// "no available backend"). Nothing needs 'unsafe-eval' since Ajv's validators are compiled at build time
+// (precompiled-ajv.mjs). Styles may be inline (React's style attributes, the widget's shadow-root <style>); they
+// load nothing. Exports are saved from blob: URLs as downloads, which no directive governs.
 export const CSP_DIRECTIVES = {
   'default-src': ["'self'"],
   'script-src': ["'self'", "'wasm-unsafe-eval'"],
