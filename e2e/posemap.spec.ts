@@ -25,10 +25,10 @@ async function ready(page: Page) {
 /** Pixels that differ between two PNGs (decoded in the page), and how many are lit in the first. */
 async function comparePngs(page: Page, now: Buffer, golden: Buffer) {
   return page.evaluate(async ([a, b]) => {
+    // From bytes, not a data: URL, which the app's Content Security Policy (img-src 'self') refuses.
     const decode = async (b64: string) => {
-      const img = new Image();
-      img.src = `data:image/png;base64,${b64}`;
-      await img.decode();
+      const bytes = Uint8Array.from(atob(b64), (ch) => ch.charCodeAt(0));
+      const img = await createImageBitmap(new Blob([bytes], { type: 'image/png' }));
       const ctx = new OffscreenCanvas(img.width, img.height).getContext('2d')!;
       ctx.drawImage(img, 0, 0);
       return { size: `${img.width}x${img.height}`, data: ctx.getImageData(0, 0, img.width, img.height).data };
