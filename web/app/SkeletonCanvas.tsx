@@ -2,7 +2,7 @@
 // shrinks with its container (CSS max-width), and its backing store follows the displayed size x
 // devicePixelRatio, so it stays crisp on high-DPI screens.
 import { useEffect, useMemo, useRef, useState, type RefObject } from 'react';
-import { drawFrame, onionFrames } from './drawSkeleton';
+import { drawFrame, onionFrames, playerStyle } from './drawSkeleton';
 import { backingSize, fitTransform, motionBounds, type Bounds } from './fit';
 import type { Motion } from './motion';
 
@@ -47,10 +47,9 @@ export function SkeletonCanvas({ motion, frame, size, label, bounds: fixedBounds
   useEffect(() => {
     const ctx = ref.current?.getContext('2d');
     if (!ctx) return;
-    // Limb and joint sizes are proportional to the drawn size (4 px at 400 px); label text is 11 CSS px.
-    const style = { limbWidth: (4 * pixels) / 400, jointRadius: (4 * pixels) / 400, limbAlpha: 0.75 };
+    // Limb and joint sizes are proportional to the drawn size; label text is 11 CSS px.
     if (motion) {
-      drawFrame(ctx, motion, frame, transform, style, {
+      drawFrame(ctx, motion, frame, transform, playerStyle(pixels), {
         trail: trail ? onionFrames(frame, motion.frameCount) : undefined,
         labelSize: labels ? (11 * pixels) / displayed : undefined,
       });

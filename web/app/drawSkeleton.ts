@@ -6,6 +6,11 @@ import type { Motion } from './motion';
 
 export interface DrawStyle { limbWidth: number; jointRadius: number; limbAlpha: number }
 
+/** The player's style for a drawing `pixels` across: limbs and joints in proportion (4 px at 400 px). */
+export function playerStyle(pixels: number): DrawStyle {
+  return { limbWidth: (4 * pixels) / 400, jointRadius: (4 * pixels) / 400, limbAlpha: 0.75 };
+}
+
 export interface TrailFrame { frame: number; alpha: number }
 
 export interface DrawOptions {

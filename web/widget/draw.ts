@@ -1,7 +1,7 @@
 // One frame of a motion on the element's canvas, with the app's pure renderers: the OpenPose-style
 // skeleton (drawSkeleton.ts, fitted to the canvas) or ControlNet's pose map (poseMap.ts, framed as the
 // player's pose-map view frames it, at the canvas's aspect).
-import { drawFrame } from '../app/drawSkeleton';
+import { drawFrame, playerStyle } from '../app/drawSkeleton';
 import { fitTransform, motionBounds, type Transform } from '../app/fit';
 import type { Motion } from '../app/motion';
 import { PRESETS, frameMotion, type FramedMotion } from '../export/framing';
@@ -39,9 +39,8 @@ export class FramePainter {
       const k = Math.min(Math.max(frame, 0), this.framed.frameCount - 1);
       ctx.putImageData(new ImageData(renderPoseMap(framePoints(this.framed, k), width, height), width, height), 0, 0);
     } else {
-      // Limbs and joints in proportion to the drawn size, as the app's player (4 px at 400 px).
-      const size = Math.min(width, height);
-      drawFrame(ctx, this.motion, frame, this.transform, { limbWidth: (4 * size) / 400, jointRadius: (4 * size) / 400, limbAlpha: 0.75 });
+      // Limbs and joints in proportion to the drawn size, as the app's player.
+      drawFrame(ctx, this.motion, frame, this.transform, playerStyle(Math.min(width, height)));
     }
     this.canvas.dataset.frame = String(frame);
   }
