@@ -1,6 +1,7 @@
 // One frame of a motion as ControlNet's pose map (web/render/poseMap.ts), framed as the ControlNet 512 export is.
 import { useEffect, useMemo, useRef } from 'react';
 import { PRESETS, frameMotion } from '../export/framing';
+import { framePoints } from '../export/poseFrames';
 import { renderPoseMap } from '../render/poseMap';
 import type { Motion } from './motion';
 
@@ -20,7 +21,7 @@ export function PoseMapCanvas({ motion, frame, size, label }: PoseMapCanvasProps
   const framed = useMemo(() => frameMotion(motion, { ...PRESETS['controlnet-512'].framing, fps: motion.fps, frames: motion.frameCount }), [motion]);
 
   const k = Math.min(Math.max(frame, 0), framed.frameCount - 1);
-  const points = framed.points.subarray(k * 36, k * 36 + 36);
+  const points = framePoints(framed, k);
 
   useEffect(() => {
     const ctx = ref.current?.getContext('2d');
