@@ -5,6 +5,7 @@ import { PRESETS, frameMotion, type Framing } from '../export/framing';
 import { pngFramesZip } from '../export/pngFrames';
 import { VIDEO_KINDS, encodePoseVideo, videoUnsupportedReason, type VideoKind } from '../export/video';
 import { CONTROLNET_STYLE, type PoseMapStyle } from '../render/poseMap';
+import { download } from './download';
 import type { Motion } from './motion';
 
 export interface ExportPanelProps {
@@ -16,15 +17,6 @@ export interface ExportPanelProps {
 }
 
 const DEFAULT_PRESET = 'controlnet-512';
-
-function save(bytes: Uint8Array<ArrayBuffer>, filename: string, type: string): void {
-  const url = URL.createObjectURL(new Blob([bytes], { type }));
-  const a = document.createElement('a');
-  a.href = url;
-  a.download = filename;
-  a.click();
-  setTimeout(() => URL.revokeObjectURL(url), 10_000);
-}
 
 function NumberField({ label, value, onChange, min, max, step = 1 }: { label: string; value: number; onChange: (v: number) => void; min: number; max: number; step?: number }) {
   return (
@@ -74,10 +66,10 @@ export function ExportPanel({ motion, name, extraExports }: ExportPanelProps) {
   }
 
   const exportPng = () => run('PNG frames', async (progress) => {
-    save(await pngFramesZip(frameMotion(motion, framing), style, stem, progress), `${stem}_frames.zip`, 'application/zip');
+    download(await pngFramesZip(frameMotion(motion, framing), style, stem, progress), `${stem}_frames.zip`, 'application/zip');
   });
   const exportVideo = (kind: VideoKind) => run(VIDEO_KINDS[kind].label, async (progress) => {
-    save(await encodePoseVideo(frameMotion(motion, framing), style, kind, progress), `${stem}.${kind}`, VIDEO_KINDS[kind].mime);
+    download(await encodePoseVideo(frameMotion(motion, framing), style, kind, progress), `${stem}.${kind}`, VIDEO_KINDS[kind].mime);
   });
 
   return (

@@ -6,6 +6,7 @@ import type { EngineClient } from '../worker/client';
 import { ClipPicker } from './ClipPicker';
 import { clipMotion, type Clip } from './clips';
 import { ComparePlayer } from './ComparePlayer';
+import { download } from './download';
 import { describeError } from './errors';
 import { makeMotion, type Motion } from './motion';
 import { motionFileText, readMotionFiles, takeChosenFiles } from './motionFile';
@@ -94,14 +95,10 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
     }
   }
 
-  function download() {
+  function saveReconstruction() {
     if (!result) return;
-    const blob = new Blob([motionFileText(result.reconstruction, `${result.source} (reconstructed by ${result.tokenizer})`)], { type: 'application/json' });
-    const link = document.createElement('a');
-    link.href = URL.createObjectURL(blob);
-    link.download = `reconstruction-${result.tokenizer}.json`;
-    link.click();
-    URL.revokeObjectURL(link.href);
+    download(motionFileText(result.reconstruction, `${result.source} (reconstructed by ${result.tokenizer})`),
+      `reconstruction-${result.tokenizer}.json`, 'application/json');
   }
 
   const unit = manifest?.motion.normalisation.unit ?? 'motion units';
@@ -164,7 +161,7 @@ export function ReconstructPanel({ client, manifest, clips }: ReconstructPanelPr
             left={{ motion: result.original, title: 'Original', caption: result.source, testId: 'original-player' }}
             right={{ motion: result.reconstruction, title: 'Reconstruction', caption: result.tokenizer, testId: 'reconstruction-player' }}
           />
-          <button type="button" onClick={download}>Download the reconstruction (JSON)</button>
+          <button type="button" onClick={saveReconstruction}>Download the reconstruction (JSON)</button>
         </>
       )}
     </section>
