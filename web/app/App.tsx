@@ -17,7 +17,7 @@ import { HistoryPanel, withEntry, type HistoryEntry } from './HistoryPanel';
 import { KeypointExports } from './KeypointExports';
 import { makeMotion, motionDigest, type Motion } from './motion';
 import { readMotionFiles, takeChosenFiles } from './motionFile';
-import { chainPrompt, chainProvenance, generationProvenance, withEdits } from './provenance';
+import { bundleUnits, chainPrompt, chainProvenance, generationProvenance, withEdits } from './provenance';
 import { formatShareUrl, parseShareUrl } from './shareUrl';
 import { Player } from './Player';
 import { PromptForm } from './PromptForm';
@@ -114,8 +114,6 @@ export function App() {
   const spec = manifest?.generators.find((g) => g.id === values.generator);
   const maxSeconds = manifest && spec ? secondsForTokenCount(spec.max_tokens, tokenTiming(manifest, spec)) : 10;
   const noGenerator = manifest !== null && manifest.generators.length === 0;
-  const norm = manifest?.motion.normalisation;
-  const bundleUnits = norm && `${manifest.id} motion units: origin ${norm.origin}; unit ${norm.unit}; y ${norm.y_axis}`;
 
   useEffect(() => {
     if (!autoRun || !client || !spec || busy) return;
@@ -286,7 +284,7 @@ export function App() {
       {generated && (
         <ExportPanel motion={generated.motion} name={generated.name} extraExports={(framing, stem) => (
           <KeypointExports motion={generated.motion} framing={framing} name={generated.name} stem={stem} onFraming={setExportFraming}
-            provenance={withEdits(generated.provenance, generated.edits)} units={generated.units ?? bundleUnits} caption={generated.provenance.prompt} />
+            provenance={withEdits(generated.provenance, generated.edits)} units={generated.units ?? (manifest ? bundleUnits(manifest) : undefined)} caption={generated.provenance.prompt} />
         )} />
       )}
       <HistoryPanel entries={history} current={generated?.historyId ?? null} onRestore={restore} />

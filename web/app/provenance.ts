@@ -5,6 +5,12 @@ import type { EditProvenance, Provenance } from '../export/motionJson';
 
 export const APP_NAME = 'MotionScribe 0.1.0';
 
+/** The motion file's `units` for a bundle's motions: its id and normalisation. */
+export function bundleUnits(manifest: Manifest): string {
+  const norm = manifest.motion.normalisation;
+  return `${manifest.id} motion units: origin ${norm.origin}; unit ${norm.unit}; y ${norm.y_axis}`;
+}
+
 /** A motion's provenance with the edits made since (none: as it was). */
 export function withEdits(provenance: Provenance, edits: readonly EditProvenance[] | undefined): Provenance {
   return edits && edits.length ? { ...provenance, edits: [...edits] } : provenance;

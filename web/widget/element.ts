@@ -5,7 +5,7 @@ import { BundleChoiceError } from '../app/bundles';
 import { describeError } from '../app/errors';
 import { backingSize } from '../app/fit';
 import { makeMotion, type Motion } from '../app/motion';
-import { generationProvenance } from '../app/provenance';
+import { bundleUnits, generationProvenance } from '../app/provenance';
 import { EngineError } from '../worker/client';
 import {
   ATTRIBUTE_NAMES, AttributeError, PROPERTIES, attributeName, defaultOptions, formatAttribute, parseAttribute, propertyName,
@@ -244,11 +244,9 @@ export class MotionScribeElement extends HTMLElement {
     try {
       if (!shown) throw new Error('export: there is no motion yet; generate one first');
       const { manifest, request, result, spec } = shown;
-      const norm = manifest.motion.normalisation;
       return await exportMotion({
         motion: shown.motion, seed: result.seed, caption: result.prompt,
-        provenance: generationProvenance(request, result, spec, manifest),
-        units: `${manifest.id} motion units: origin ${norm.origin}; unit ${norm.unit}; y ${norm.y_axis}`,
+        provenance: generationProvenance(request, result, spec, manifest), units: bundleUnits(manifest),
       }, format, options);
     } catch (err) {
       this.emit('error', { type: 'export', message: (err as Error).message });
