@@ -24,6 +24,15 @@ const newDecode = (previous: Float32Array, fresh: Float32Array, changed: number[
   return out;
 };
 const joint = (a: Float32Array, f: number, j: number) => [a[f * PER_FRAME + 2 * j], a[f * PER_FRAME + 2 * j + 1]];
+/** Joint j of `out` sits off `body`'s parent joint as it sits off its parent in `shape` (the part hangs from the body). */
+function expectHangs(out: Float32Array, body: Float32Array, shape: Float32Array, f: number, j: number, parent: number) {
+  const [ox, oy] = joint(out, f, j);
+  const [bx, by] = joint(body, f, parent);
+  const [sx, sy] = joint(shape, f, j);
+  const [px, py] = joint(shape, f, parent);
+  expect(ox - bx).toBeCloseTo(sx - px, 4);
+  expect(oy - by).toBeCloseTo(sy - py, 4);
+}
 
 describe('compositeParts', () => {
   it('a part edit keeps every other joint bit for bit and the part hangs from the kept parent joint', () => {
@@ -38,12 +47,7 @@ describe('compositeParts', () => {
             continue;
           }
           // the part's shape relative to its parent is the new decode's
-          const [ox, oy] = joint(out, f, j);
-          const [px, py] = joint(previous, f, part.parent!);
-          const [dx, dy] = joint(decoded, f, j);
-          const [qx, qy] = joint(decoded, f, part.parent!);
-          expect(ox - px).toBeCloseTo(dx - qx, 4);
-          expect(oy - py).toBeCloseTo(dy - qy, 4);
+          expectHangs(out, previous, decoded, f, j, part.parent!);
         }
       }
     }));
@@ -57,14 +61,7 @@ describe('compositeParts', () => {
       for (let f = 0; f < T; f++) {
         for (const j of ROOT.joints) expect(joint(out, f, j)).toEqual(joint(decoded, f, j));
         for (const part of NON_ROOT) {
-          for (const j of part.joints) {
-            const [ox, oy] = joint(out, f, j);
-            const [bx, by] = joint(decoded, f, part.parent!);
-            const [px, py] = joint(previous, f, j);
-            const [qx, qy] = joint(previous, f, part.parent!);
-            expect(ox - bx).toBeCloseTo(px - qx, 4);
-            expect(oy - by).toBeCloseTo(py - qy, 4);
-          }
+          for (const j of part.joints) expectHangs(out, decoded, previous, f, j, part.parent!);
         }
       }
     }));
