@@ -158,10 +158,10 @@ export function EditPanel({ source, imported, client, manifest, onResult, onErro
   const base = { ...request, text, seed, prefix: undefined, inpaint: undefined };
 
   function resampleSpan() {
+    const parts = columns.length ? columns.map((c) => names[c]) : names;
     void run({ ...base, tokenCount: undefined, inpaint: { tokens: result.tokens.slice(), editable: mask } },
-      { kind: 'resample', start_step: lo, end_step: hi, parts: columns.length ? columns.map((c) => names[c]) : [...names] },
-      columns.length ? columns.map((c) => names[c]) : names,
-      (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? columns.map((c) => names[c]).join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
+      { kind: 'resample', start_step: lo, end_step: hi, parts }, parts,
+      (changed) => `Edited steps ${lo}-${hi - 1} (${columns.length ? parts.join(', ') : 'all parts'}), seed ${seed}: ${framesText(changed)}`);
   }
 
   function regenerateFrom() {
