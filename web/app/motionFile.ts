@@ -92,13 +92,21 @@ function playable(file: MotionFile): MotionFile {
   return file;
 }
 
+function checkFrameCount(frameCount: number): void {
+  if (frameCount > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${frameCount} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+}
+
+function coordinateError(t: number, j: number, xy: unknown): MotionFileError {
+  return new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${preview(xy)}`);
+}
+
 function frameError(t: number, what: string): MotionFileError {
   return new MotionFileError(`frames[${t}] ${what}; each frame must be ${JOINT_COUNT} [x, y] pairs in COCO-18 order`);
 }
 
 function readFrames(nested: unknown): Float32Array {
   if (!Array.isArray(nested) || nested.length === 0) throw new MotionFileError('"frames" must be a non-empty array of frames');
-  if (nested.length > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${nested.length} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+  checkFrameCount(nested.length);
   const out = new Float32Array(nested.length * VALUES_PER_FRAME);
   nested.forEach((joints: unknown, t) => {
     if (!Array.isArray(joints)) throw frameError(t, 'is not an array');
@@ -106,7 +114,7 @@ function readFrames(nested: unknown): Float32Array {
     joints.forEach((xy: unknown, j) => {
       const [x, y] = Array.isArray(xy) && xy.length === 2 ? xy : [];
       if (typeof x !== 'number' || typeof y !== 'number' || !(Math.abs(x) <= FLOAT32_MAX) || !(Math.abs(y) <= FLOAT32_MAX)) {
-        throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${preview(xy)}`);
+        throw coordinateError(t, j, xy);
       }
       out[t * VALUES_PER_FRAME + j * 2] = x;
       out[t * VALUES_PER_FRAME + j * 2 + 1] = y;
@@ -162,12 +170,12 @@ function fromDocument(json: object): MotionFile {
     const problems = (validateDocument.errors ?? []).filter((e) => e.keyword !== 'oneOf').map(describe);
     throw new MotionFileError(`Not a valid MotionScribe motion file: ${[...new Set(problems)].slice(0, 4).join('; ')}`);
   }
-  if (json.frames.length > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${json.frames.length} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+  checkFrameCount(json.frames.length);
   const frames = new Float32Array(json.frames.length * VALUES_PER_FRAME).fill(NaN);
   json.frames.forEach((joints, t) => joints.forEach((xy, j) => {
     // The schema says "number", which 1e999 (read as Infinity) and 1e39 (Infinity as a float32) both are.
     if (xy && !xy.every((v) => Math.abs(v) <= FLOAT32_MAX)) {
-      throw new MotionFileError(`frames[${t}][${j}] (${JOINT_NAMES[j]}) must be [x, y] with two finite numbers, got ${preview(xy)}`);
+      throw coordinateError(t, j, xy);
     }
     if (xy) frames.set(xy, t * VALUES_PER_FRAME + j * 2);
   }));
@@ -178,7 +186,7 @@ function fromDocument(json: object): MotionFile {
 }
 
 function fromPixels(poses: PixelPoses, fps: number, what: string): MotionFile {
-  if (poses.frameCount > MAX_FILE_FRAMES) throw new MotionFileError(`The motion has ${poses.frameCount} frames; at most ${MAX_FILE_FRAMES} are accepted`);
+  checkFrameCount(poses.frameCount);
   const { frames } = motionUnitsFromPixels(poses.points, poses.frameCount);
   return { motion: makeMotion(frames, fps, 'down'), format: `${poses.format} keypoints${what}`, units: PIXEL_UNITS_RULE };
 }
@@ -214,12 +222,6 @@ function unzipEntries(name: string, bytes: Uint8Array): Entry[] {
   return Object.entries(files).map(([entry, data]) => ({ name: entry, size: data.length, text: () => decoder.decode(data) }));
 }
 
-/**
- * Reads what the user chose: one motion or keypoint file, a zip, or several per-frame keypoint files (frame
- * order: their names in natural order, as OpenPose and our exports number them). Throws MotionFileError.
- * Keypoint files carry no frame rate: they are read at `keypointFps` (the app passes its export framing's rate,
- * so files exported with it come back at their own speed); motion files without "fps" at `defaultFps`.
- */
 /** The files a file input holds, and a label for messages; the input is cleared so choosing the same files
  * again fires again. Null when nothing was chosen. */
 export function takeChosenFiles(input: HTMLInputElement): { files: File[]; label: string } | null {
@@ -229,6 +231,12 @@ export function takeChosenFiles(input: HTMLInputElement): { files: File[]; label
   return { files, label: files.length === 1 ? files[0].name : `${files.length} files` };
 }
 
+/**
+ * Reads what the user chose: one motion or keypoint file, a zip, or several per-frame keypoint files (frame
+ * order: their names in natural order, as OpenPose and our exports number them). Throws MotionFileError.
+ * Keypoint files carry no frame rate: they are read at `keypointFps` (the app passes its export framing's rate,
+ * so files exported with it come back at their own speed); motion files without "fps" at `defaultFps`.
+ */
 export async function readMotionFiles(files: (Blob & { name: string })[], defaultFps: number, keypointFps = defaultFps): Promise<MotionFile> {
   if (files.length === 0) throw new MotionFileError('No file was chosen');
   const size = files.reduce((s, f) => s + f.size, 0);
