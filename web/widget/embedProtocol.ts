@@ -4,8 +4,8 @@
 
 export const EMBED_TAG = 'motion-scribe';
 
-export type EmbedMethod = 'generate' | 'play' | 'pause' | 'getState' | 'setCurrentTime' | 'setTimeScale' | 'export';
-export const EMBED_METHODS: readonly EmbedMethod[] = ['generate', 'play', 'pause', 'getState', 'setCurrentTime', 'setTimeScale', 'export'];
+export const EMBED_METHODS = ['generate', 'play', 'pause', 'getState', 'setCurrentTime', 'setTimeScale', 'export'] as const;
+export type EmbedMethod = (typeof EMBED_METHODS)[number];
 
 /** Parent -> embed: call `method` with `args`; answered by an EmbedReply with the same id. */
 export interface EmbedRequest { source: typeof EMBED_TAG; id: number | string; method: EmbedMethod; args: unknown[] }
