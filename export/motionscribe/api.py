@@ -160,7 +160,7 @@ class Bundle:
               joint_compositing: bool | None = None, **sampling_overrides):
         """Chained and composed generation (contracts/README.md, "Editing, chaining and composing"): `prompt` is
         a text split by the chain rule ("walk forward, then wave with the right hand, then bow"), or a list of
-        segment texts or motionscribe.editing.Segment; each segment's "while" splits it into a base and a
+        segment texts or motionscribe.editing_bundle.Segment; each segment's "while" splits it into a base and a
         body-part prompt ("walk while waving the right hand"). `seconds` is every text segment's duration.
         Segments are generated with seeds seed + 2i (base) and seed + 2i + 1 (part), joined by unconditional
         in-betweening at the seams and decoded once, so a chain may run past max_tokens. Needs a masked
@@ -168,29 +168,29 @@ class Bundle:
         A composed segment's motion is joint-composited (contracts/README.md, "Joint compositing"): the joints
         outside its parts as the base made them, its parts re-attached to them; joint_compositing=False (the
         contract's default when None) gives the whole map's decode instead, which a composite keeps as
-        `decoded`. Returns an editing.ChainedMotion; bad requests raise RequestError as generate's do, plus
+        `decoded`. Returns an editing_bundle.ChainedMotion; bad requests raise RequestError as generate's do, plus
         too many segments and unknown body parts."""
-        from . import editing
+        from . import editing_bundle
 
         masked = [g["id"] for g in self.manifest["generators"] if g["kind"] == "masked"]
         gen = self.generator(generator if generator is not None or not masked else masked[0])
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
         check_sampling(settings)
         seed = check_seed(seed)
-        return editing.generate_chain(self, editing.segments_of(prompt, seconds), gen, settings, seed,
-                                      joint_compositing=joint_compositing)
+        return editing_bundle.generate_chain(self, editing_bundle.segments_of(prompt, seconds), gen, settings, seed,
+                                             joint_compositing=joint_compositing)
 
     def edit(self, motion: GeneratedMotion, prompt: str, *, steps: tuple[int, int] | None = None,
              parts: Sequence[str] = (), seed: int = 0, joint_compositing: bool | None = None, **sampling_overrides):
         """Span and part editing of a masked generator's motion, as the app's edit panel resamples a selection:
         token steps [start, end) (None: all) of `parts` (body part names; none: every column) regenerated under
         `prompt`, every other token kept, the frames joint-composited (contracts/README.md, "Joint compositing";
-        joint_compositing=False for the whole decode). Returns an editing.EditedMotion whose provenance adds a
-        "resample" edit. See motionscribe.editing.edit_parts."""
-        from . import editing
+        joint_compositing=False for the whole decode). Returns an editing_bundle.EditedMotion whose provenance adds a
+        "resample" edit. See motionscribe.editing_bundle.edit_parts."""
+        from . import editing_bundle
 
-        return editing.edit_parts(self, motion, prompt, steps=steps, parts=parts, seed=seed,
-                                  joint_compositing=joint_compositing, **sampling_overrides)
+        return editing_bundle.edit_parts(self, motion, prompt, steps=steps, parts=parts, seed=seed,
+                                         joint_compositing=joint_compositing, **sampling_overrides)
 
     def request_token_count(self, gen: dict, seconds: float | str,
                             token_count: int | None) -> tuple[int | None, float | None]:

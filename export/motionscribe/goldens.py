@@ -333,7 +333,7 @@ def _segment_json(seg) -> dict:
 def build_editing_goldens(bundle_dir: str | Path) -> dict:
     """Chained and composed generations (Bundle.chain) and AR prefix generations (Bundle.generate(prefix=...)),
     with every intermediate map, so the TypeScript twin can find where it parts from the contract."""
-    from . import editing
+    from . import editing_bundle
     from .api import Bundle
     from .manifest import sha256_file
 
@@ -344,10 +344,10 @@ def build_editing_goldens(bundle_dir: str | Path) -> dict:
     for gen in masked[:1]:
         for name, request, seed, overrides in CHAINS:
             if "prompt" in request:
-                segments = editing.segments_of(request["prompt"], request["seconds"])
+                segments = editing_bundle.segments_of(request["prompt"], request["seconds"])
             else:
-                segments = [editing.Segment(s["base"], s["part"], tuple(s["parts"]), s["seconds"])
-                            for s in request["segments"]]
+                segments = [editing_bundle.Segment(s["base"], s["part"], tuple(s["parts"]), s["seconds"])
+                                   for s in request["segments"]]
             motion = runtime.chain(segments, generator=gen["id"], seed=seed, **overrides)
             chains.append({
                 "name": name, "generator": gen["id"], "seed": seed, "request": request,
@@ -395,12 +395,12 @@ def _composite_cases(runtime, gen: dict) -> list[dict]:
     decode D1 (its whole map), and a previous motion P = D0 moved by a per-joint offset (a motion shown before
     that is itself a composite, so kept joints and the parent offset are told apart), the 16 frames up to 4 past
     the last one D1 changes (in the plain segment after the composed one), so every frame-level rule is in them."""
-    from . import editing
+    from . import editing, editing_bundle
 
     motion = runtime.chain("a person walks while raising the left arm, then bows", generator=gen["id"], seed=5,
                            joint_compositing=False)
     d1 = motion.frames
-    d0 = runtime.decode(gen["tokenizer"], editing.base_map(motion.tokens, motion.segments, motion.seams))
+    d0 = runtime.decode(gen["tokenizer"], editing_bundle.base_map(motion.tokens, motion.segments, motion.seams))
     last = int(np.flatnonzero((d1 != d0).any((1, 2)))[-1])
     at = min(len(d1) - 16, last - 11)
     d0, d1 = d0[at: at + 16], d1[at: at + 16]

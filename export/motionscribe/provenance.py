@@ -49,7 +49,7 @@ def chain_prompt(segments) -> str:
 
 
 def chain_provenance(manifest: dict, gen: dict, motion, downsample: int) -> dict:
-    """A chained or composed generation (an editing.ChainedMotion): the plain fields (duration: the segments'
+    """A chained or composed generation (an editing_bundle.ChainedMotion): the plain fields (duration: the segments'
     seconds summed when every one is fixed, else "auto") plus each segment and seam in frames."""
     segments = [r.segment for r in motion.segments]
     fixed = all(s.seconds != "auto" for s in segments)

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from motionscribe import editing
+from motionscribe import editing, editing_bundle
 from motionscribe.editing import EDITING, chain_split, column_names, compose_split, part_columns, plan_chain
 from motionscribe.paths import REPO_ROOT
 from motionscribe.requests import RequestError
@@ -64,9 +64,9 @@ def test_seam_plan_and_seeds():
 
 
 def test_segments_from_a_prompt_or_a_list():
-    segments = editing.segments_of("walk forward while waving the right hand, then bow", seconds=2.0)
+    segments = editing_bundle.segments_of("walk forward while waving the right hand, then bow", seconds=2.0)
     assert [(s.base, s.part, s.parts, s.seconds) for s in segments] == [
         ("walk forward", "waving the right hand", ("right arm",), 2.0), ("bow", None, (), 2.0)]
-    assert editing.segments_of(["walk, then run"])[0].base == "walk, then run"   # a list is taken as given
+    assert editing_bundle.segments_of(["walk, then run"])[0].base == "walk, then run"   # a list is taken as given
     with pytest.raises(RequestError, match="at most 8"):
-        editing.segments_of(["walk"] * 9)
+        editing_bundle.segments_of(["walk"] * 9)

@@ -8,7 +8,7 @@ import pytest
 
 from motionscribe import goldens
 from motionscribe.api import Bundle
-from motionscribe.editing import Segment
+from motionscribe.editing_bundle import Segment
 from motionscribe.manifest import sha256_file
 from motionscribe.paths import MODELS_DIR, REPO_ROOT
 from motionscribe.requests import RequestError

@@ -4,9 +4,10 @@ reach stay as they were; and a composed chain through the fixture bundle is that
 import numpy as np
 import pytest
 
-from motionscribe import editing
+from motionscribe import editing, editing_bundle
 from motionscribe.api import Bundle
-from motionscribe.editing import EDITING, Segment, composite_parts
+from motionscribe.editing import EDITING, composite_parts
+from motionscribe.editing_bundle import Segment
 from motionscribe.paths import MODELS_DIR
 
 PARTS = dict(EDITING.body_parts)
@@ -97,14 +98,14 @@ def test_a_composed_chain_keeps_the_base_joints_outside_its_parts(bundle):
     assert whole.decoded is None and motion.decoded.tobytes() == whole.frames.tobytes()
     assert motion.tokens.tobytes() == whole.tokens.tobytes()
     gen = bundle.generator("masked_joint2d")
-    kept = bundle.decode(gen["tokenizer"], editing.base_map(motion.tokens, motion.segments, motion.seams))
+    kept = bundle.decode(gen["tokenizer"], editing_bundle.base_map(motion.tokens, motion.segments, motion.seams))
     arm = sorted(PARTS["left arm"])
     others = [j for j in range(18) if j not in arm]
     assert motion.frames[:, others].tobytes() == kept[:, others].tobytes()
     assert not np.array_equal(motion.frames, motion.decoded)
     # the base map is the base tokens on the part's columns
     (segment,) = motion.segments
-    base = editing.base_map(motion.tokens, motion.segments, motion.seams)
+    base = editing_bundle.base_map(motion.tokens, motion.segments, motion.seams)
     assert (base[:, list(segment.columns)] == segment.base_tokens[:, list(segment.columns)]).all()
 
 

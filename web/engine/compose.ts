@@ -1,7 +1,7 @@
 // Chained and composed generation with the masked generator (contracts/README.md, "Editing, chaining and
 // composing"): each segment from its base prompt, its part columns inpainted under its part prompt, the
 // segments' maps joined along time and every seam in-betweened unconditionally. Only the sampler of
-// sampling.ts draws, each call from its own seeded PRNG, so a seed gives export/motionscribe/editing.py's tokens.
+// sampling.ts draws, each call from its own seeded PRNG, so a seed gives export/motionscribe/editing_bundle.py's tokens.
 import { BODY_PARTS, CHAIN, COMPOSITING } from '../contracts/editing';
 import type { MaskedRequest } from './generators';
 import { mulberry32, type SamplingOptions } from './sampling';

@@ -202,7 +202,7 @@ export class Engine {
       if (rest.length > 0 || only?.part) {
         throw new GenerateRequestError(`Chaining and composing need a masked generator; "${spec.id}" is autoregressive (continue its motion with a prefix instead)`);
       }
-      // One segment without a part is a plain generation (seed s), as editing.py has it for any generator.
+      // One segment without a part is a plain generation (seed s), as editing_bundle.py has it for any generator.
       if (only) {
         const { segments: _segments, ...settings } = req;
         const plain = await this.generate({ ...settings, text: only.text, seconds: only.seconds }, onProgress);
@@ -238,7 +238,7 @@ export class Engine {
       }
       let part: { tokens: ReturnType<typeof tokenize>; columns: number[] } | undefined;
       if (segment.part) {
-        // No parts given: the parts the part prompt names (contracts/editing.json compose.parts), as editing.py does.
+        // No parts given: the parts the part prompt names (contracts/editing.json compose.parts), as editing_bundle.py does.
         const parts = segment.part.parts.length ? segment.part.parts : partsNamed(segment.part.text);
         const columns = parts.map((name) => {
           const c = names.indexOf(name);

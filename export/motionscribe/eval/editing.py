@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import editing
-from ..editing import Segment
+from ..editing_bundle import Segment
 from ..paths import DOCS_RESULTS_DIR, MODELS_DIR, RESULTS_DIR, repo_relative
 from ..skeleton import JOINTS
 from .data import DEFAULT_DATA_DIR, load_split
