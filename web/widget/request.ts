@@ -1,6 +1,7 @@
 // What the element asks the engine for: its options (or generate()'s) turned into one GenerateRequest.
 import type { GeneratorSpec } from '../contracts/manifest';
 import { GenerateRequestError, type GenerateRequest, type SamplingSettings } from '../engine/api';
+import { randomSeed } from '../app/settings';
 import type { Duration } from './attributes';
 
 /** generate()'s argument: every field optional, each missing one taken from the element's attributes. */
@@ -27,9 +28,6 @@ export function chooseGenerator(generators: readonly GeneratorSpec[], wanted: st
   throw new GenerateRequestError(`This model bundle has no generator "${wanted}"; it has ${known}, or say "masked" or "autoregressive"`);
 }
 
-/** A seed for a generation that names none: random, so each one differs, but reported with the motion. */
-export const randomSeed = () => Math.floor(Math.random() * 2 ** 31);
-
 export function buildRequest(
   options: GenerateOptions, fallback: { prompt: string; seed: number | null; generator: string; duration: Duration },
   generators: readonly GeneratorSpec[],
@@ -41,6 +39,7 @@ export function buildRequest(
     text: prompt ?? fallback.prompt,
     generator: chosen.id,
     seconds: seconds ?? fallback.duration,
+    // No seed named: a random one (the app's Random seed), so each differs, but reported with the motion.
     seed: seed ?? fallback.seed ?? randomSeed(),
   };
 }
