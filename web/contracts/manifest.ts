@@ -76,7 +76,7 @@ export const SCHEMA_VERSION = 1;
 export function validateManifest(json: unknown, file: string): Manifest {
   // Said first and alone: a newer format's other differences would only bury it.
   const version = (json as { schema_version?: unknown } | null)?.schema_version;
-  if (typeof json === 'object' && json !== null && !Array.isArray(json) && version !== undefined && version !== SCHEMA_VERSION) {
+  if (version !== undefined && version !== SCHEMA_VERSION) {
     throw new ManifestError(file, [`has schema_version ${JSON.stringify(version)}, and this app reads schema_version ${SCHEMA_VERSION} `
       + 'manifests only: the bundle was written for another version of MotionScribe']);
   }
