@@ -5,13 +5,9 @@
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { expect, test, type Page } from '@playwright/test';
+import { expectKeptOutside, form, ready, tokens } from './editing';
 
 const C = 6;
-
-async function tokens(page: Page): Promise<number[]> {
-  const attr = await page.getByTestId('edit-panel').getAttribute('data-tokens');
-  return (attr ?? '').split(',').map(Number);
-}
 
 /** The motion JSON the export panel downloads, parsed. */
 async function motionJson(page: Page) {
@@ -19,24 +15,11 @@ async function motionJson(page: Page) {
   return JSON.parse(readFileSync((await file.path())!, 'utf8'));
 }
 
-async function ready(page: Page) {
-  await page.goto('/?models=fixtures');
-  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
-}
-
 async function waitFor(page: Page, text: string) {
   const done = page.getByTestId('status').filter({ hasText: text });
   const error = page.getByTestId('error');
   await expect(done.or(error)).toBeVisible({ timeout: 90_000 });
   if (await error.isVisible()) throw new Error(`Failed: ${await error.textContent()}`);
-}
-
-/** The form at a generator, a fixed duration and a seed (drafts take the form's duration when the prompt is typed). */
-async function form(page: Page, generator: string, seconds: number, seed: number) {
-  await page.getByLabel('Generator').selectOption(generator);
-  await page.getByRole('radio', { name: 'fixed', exact: true }).check();
-  await page.getByLabel('Seconds').fill(String(seconds));
-  await page.getByRole('spinbutton', { name: 'Seed' }).fill(String(seed));
 }
 
 test('a chained prompt shows its segments, editable, and generates them with seams on the timeline', async ({ page }) => {
@@ -112,12 +95,7 @@ test('"walk while waving the right hand" makes a base row and a part row; the ba
   await expect(panel.getByLabel('Edit to step')).toHaveValue('10');
   const composed = await tokens(page);
   expect(composed).toHaveLength(base.length);
-  let armChanged = 0;
-  for (let i = 0; i < base.length; i++) {
-    if (i % C !== 1) expect(composed[i], `token ${Math.floor(i / C)},${i % C}`).toBe(base[i]);
-    else if (composed[i] !== base[i]) armChanged++;
-  }
-  expect(armChanged).toBeGreaterThan(0);
+  expect(expectKeptOutside(base, composed, C, (_t, c) => c === 1)).toBeGreaterThan(0);
   // Joint compositing (contracts/README.md): every joint outside the right arm as the base alone has it, value for value.
   const rightArm = [2, 3, 4];
   const composedFrames: ([number, number] | null)[][] = (await motionJson(page)).frames;
@@ -205,11 +183,7 @@ test('an opened motion is encoded with the joint2d tokenizer, then a span edit k
   await panel.getByLabel('left arm').check();
   await panel.getByRole('button', { name: 'Resample selection' }).click();
   await expect(panel).toHaveAttribute('data-edit-index', '1');
-  const after = await tokens(page);
-  for (let i = 0; i < before.length; i++) {
-    const t = Math.floor(i / C);
-    if (!(t >= 2 && t < 6 && i % C === 4)) expect(after[i], `token ${t},${i % C}`).toBe(before[i]);
-  }
+  expectKeptOutside(before, await tokens(page), C, (t, c) => t >= 2 && t < 6 && c === 4);
   await expect(panel.getByTestId('edit-changed')).toHaveText(/^frames \d+-\d+ changed$/);
 });
 
@@ -234,14 +208,7 @@ test('a chain past max_tokens is edited in a window: the selection changes, ever
   await panel.getByLabel('head').check();
   await panel.getByRole('button', { name: 'Resample selection' }).click();
   await expect(panel).toHaveAttribute('data-edit-index', '1');
-  const after = await tokens(page);
-  let changed = 0;
-  for (let i = 0; i < before.length; i++) {
-    const t = Math.floor(i / C);
-    if (!(t >= 50 && t < 58 && i % C === 2)) expect(after[i], `token ${t},${i % C}`).toBe(before[i]);
-    else if (after[i] !== before[i]) changed++;
-  }
-  expect(changed).toBeGreaterThan(0);
+  expect(expectKeptOutside(before, await tokens(page), C, (t, c) => t >= 50 && t < 58 && c === 2)).toBeGreaterThan(0);
   // The segment rows stay on the timeline after the edit.
   await expect(page.getByTestId('composition-timeline').getByTestId('timeline-segment')).toHaveText(['walk forward', 'run']);
 });

@@ -3,6 +3,7 @@
 // (contracts/README.md) every joint outside the edited part keeps its value in the exported motion JSON.
 import { readFileSync } from 'node:fs';
 import { expect, test, type Page } from '@playwright/test';
+import { expectKeptOutside, form, ready, tokens } from './editing';
 
 type Frames = ([number, number] | null)[][];
 
@@ -21,28 +22,17 @@ function differing(a: Frames, b: Frames, joints: readonly number[], inside: bool
   return out;
 }
 
-async function tokens(page: Page): Promise<number[]> {
-  const attr = await page.getByTestId('edit-panel').getAttribute('data-tokens');
-  return (attr ?? '').split(',').map(Number);
-}
-
 test('a span and one body part regenerate alone; undo and redo restore the token maps', async ({ page }) => {
-  await page.goto('/?models=fixtures');
-  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
+  await ready(page);
 
   // An AR motion cannot be edited.
-  await page.getByLabel('Generator').selectOption('ar_conv2d');
-  await page.getByRole('radio').nth(1).check();
-  await page.getByLabel('Seconds').fill('4');
+  await form(page, 'ar_conv2d', 4);
   await page.getByLabel('Describe a motion').fill('a person walks forward and waves');
   await page.getByRole('button', { name: 'Generate' }).click();
   await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible({ timeout: 90_000 });
   await expect(page.getByTestId('edit-unavailable')).toHaveText('Span and part editing need a motion made by the masked generator.');
 
-  await page.getByLabel('Generator').selectOption('masked_joint2d');
-  await page.getByRole('radio').nth(1).check();
-  await page.getByLabel('Seconds').fill('4');
-  await page.getByRole('spinbutton', { name: 'Seed' }).fill('7');
+  await form(page, 'masked_joint2d', 4, 7);
   await page.getByRole('button', { name: 'Generate' }).click();
   const panel = page.getByTestId('edit-panel');
   await expect(panel).toHaveAttribute('data-columns', '6');
@@ -61,16 +51,7 @@ test('a span and one body part regenerate alone; undo and redo restore the token
   await expect(panel).toHaveAttribute('data-edit-index', '1');
   const after = await tokens(page);
   expect(after.length).toBe(before.length);
-  let changedInside = 0;
-  for (let t = 0; t < T; t++) {
-    for (let c = 0; c < C; c++) {
-      const i = t * C + c;
-      const inside = t >= 5 && t < 12 && c === 4;
-      if (!inside) expect(after[i], `token ${t},${c} outside the selection`).toBe(before[i]);
-      else if (after[i] !== before[i]) changedInside++;
-    }
-  }
-  expect(changedInside).toBeGreaterThan(0);
+  expect(expectKeptOutside(before, after, C, (t, c) => t >= 5 && t < 12 && c === 4)).toBeGreaterThan(0);
   await expect(page.getByTestId('edit-changed')).toHaveText(/^frames \d+-\d+ changed$/);
   await expect(page.getByTestId('edit-changed-band')).toBeVisible();
   const [, first, last] = (await page.getByTestId('edit-changed').textContent())!.match(/frames (\d+)-(\d+)/)!.map(Number);
@@ -91,12 +72,8 @@ test('a span and one body part regenerate alone; undo and redo restore the token
 });
 
 test('a part edit keeps every other joint of the exported motion identical; unticked, the whole decode moves them', async ({ page }) => {
-  await page.goto('/?models=fixtures');
-  await expect(page.getByTestId('status').filter({ hasText: 'Ready' })).toBeVisible();
-  await page.getByLabel('Generator').selectOption('masked_joint2d');
-  await page.getByRole('radio').nth(1).check();
-  await page.getByLabel('Seconds').fill('4');
-  await page.getByRole('spinbutton', { name: 'Seed' }).fill('7');
+  await ready(page);
+  await form(page, 'masked_joint2d', 4, 7);
   await page.getByLabel('Describe a motion').fill('a person walks forward and waves');
   await page.getByRole('button', { name: 'Generate' }).click();
   const panel = page.getByTestId('edit-panel');
