@@ -9,6 +9,7 @@ import torch
 
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import editing as study
+from motionscribe.eval.editing_tables import editing_markdown
 from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.paths import MODELS_DIR
 from motionscribe.skeleton import JOINTS
@@ -69,7 +70,7 @@ def test_the_study_runs_on_the_fixture_bundle(world):
     assert all(e["base"] != "someone turns left while walking" for e in comp["examples"])   # no 'while' of its own
     assert set(comp["rows"]) == {"composed", "composed_whole_decode", "joined", "base_only", "part_only"}
     assert document["run"]["generations"] > 0 and document["sizes"]["chains"] == 2
-    table = study.editing_markdown(document, "results/editing.json")
+    table = editing_markdown(document, "results/editing.json")
     for heading in ("### Locality", "### Seams", "### Chained content", "### Composition"):
         assert heading in table
 
@@ -115,5 +116,5 @@ def test_the_committed_table_is_generated_from_the_committed_results():
     from motionscribe.paths import DOCS_RESULTS_DIR, RESULTS_DIR
 
     document = json.loads((RESULTS_DIR / "editing.json").read_text())
-    assert (DOCS_RESULTS_DIR / "editing.md").read_text() == study.editing_markdown(document, "export/results/editing.json")
+    assert (DOCS_RESULTS_DIR / "editing.md").read_text() == editing_markdown(document, "export/results/editing.json")
     assert document["sizes"] == {"locality_motions": 48, "span_tokens": 4, "chains": 60, "compositions": 72}
