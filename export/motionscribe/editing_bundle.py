@@ -186,8 +186,7 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
 
     plan = plan_chain([len(m[3]) for m in made], seed, contract)
     chained = np.concatenate([m[3] for m in made], 0)
-    unguided = SamplerSettings(temperature=settings.temperature, top_k=settings.top_k, top_p=settings.top_p,
-                               guidance_scale=1.0, steps=settings.steps)
+    unguided = replace(settings, guidance_scale=1.0)    # seams are in-betweened unconditionally
     for j, seam in enumerate(plan.seams):
         if seam.editable[0] == seam.editable[1]:
             continue        # two one-token segments: nothing to regenerate (and no PRNG draw either way)
