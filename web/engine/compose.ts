@@ -3,6 +3,7 @@
 // segments' maps joined along time and every seam in-betweened unconditionally. Only the sampler of
 // sampling.ts draws, each call from its own seeded PRNG, so a seed gives export/motionscribe/editing_bundle.py's tokens.
 import { BODY_PARTS, CHAIN, COMPOSITING } from '../contracts/editing';
+import { VALUES_PER_FRAME } from '../contracts/skeleton';
 import type { MaskedRequest } from './generators';
 import { mulberry32, type SamplingOptions } from './sampling';
 import type { TextCondition } from './text';
@@ -143,7 +144,7 @@ export function inpaintWindow(editable: Uint8Array, columns: number, maxTokens: 
  */
 export function compositeParts(previous: Float32Array, previousDecoded: Float32Array, decoded: Float32Array,
   edited: readonly string[]): Float32Array {
-  const perFrame = 18 * 2;
+  const perFrame = VALUES_PER_FRAME;
   if (previous.length !== previousDecoded.length || decoded.length < previous.length || previous.length % perFrame !== 0) {
     throw new Error(`Compositing needs the previous frames and decode of one length and a new decode at least as long (${previous.length}, ${previousDecoded.length}, ${decoded.length} values)`);
   }

@@ -1,9 +1,10 @@
 // A framed motion's pose maps, one frame at a time, as browser images (ImageData on an OffscreenCanvas).
+import { VALUES_PER_FRAME } from '../contracts/skeleton';
 import { renderPoseMap, type PoseMapStyle } from '../render/poseMap';
 import type { FramedMotion } from './framing';
 
 export function framePoints(framed: FramedMotion, k: number): Float32Array {
-  return framed.points.subarray(k * 36, (k + 1) * 36);
+  return framed.points.subarray(k * VALUES_PER_FRAME, (k + 1) * VALUES_PER_FRAME);
 }
 
 /** A canvas showing pose-map frame `k` of `framed`, redrawn in place on each call (for encoders that read a canvas). */
