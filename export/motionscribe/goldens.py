@@ -347,7 +347,7 @@ def build_editing_goldens(bundle_dir: str | Path) -> dict:
                 segments = editing_bundle.segments_of(request["prompt"], request["seconds"])
             else:
                 segments = [editing_bundle.Segment(s["base"], s["part"], tuple(s["parts"]), s["seconds"])
-                                   for s in request["segments"]]
+                            for s in request["segments"]]
             motion = runtime.chain(segments, generator=gen["id"], seed=seed, **overrides)
             chains.append({
                 "name": name, "generator": gen["id"], "seed": seed, "request": request,
