@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 from ..paths import MODELS_DIR, REPO_ROOT
+from .tables import mean_ci
 
 SETS = ("hand-written (72)", "free-text (216)")
 
@@ -16,10 +17,6 @@ def weak_contents() -> set[str]:
     return {c["id"] for c in json.loads(path.read_text())["contents"] if c["weak"]}
 
 
-def _ci(value: dict) -> str:
-    return f"{value['mean']:.3f} ± {value['ci95']:.3f}"
-
-
 def paraphrase_table(doc: dict) -> list[str]:
     lines = ["| row | " + " | ".join(f"{s} top-1 | {s} top-3" for s in SETS) + " |",
              "|---|" + "---|---|" * len(SETS)]
@@ -28,7 +25,7 @@ def paraphrase_table(doc: dict) -> list[str]:
                  " | ".join(f"{text[s]['paraphrase_text']['top1']:.3f} | {text[s]['paraphrase_text']['top3']:.3f}" for s in SETS) + " |")
     for row in doc["rows"]:
         lines.append(f"| {row['name']} | " + " | ".join(
-            f"{_ci(row['paraphrase'][s]['top1'])} | {_ci(row['paraphrase'][s]['top3'])}" for s in SETS) + " |")
+            f"{mean_ci(row['paraphrase'][s]['top1'])} | {mean_ci(row['paraphrase'][s]['top3'])}" for s in SETS) + " |")
     return lines
 
 
