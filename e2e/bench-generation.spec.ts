@@ -38,18 +38,29 @@ const ISOLATION = { 'Cross-Origin-Opener-Policy': 'same-origin', 'Cross-Origin-E
 const ORT_MODULE = 'node_modules/onnxruntime-web/dist/ort.wasm.min.mjs';   // the "extern wasm" build the app bundles
 const GRAPH_CELL_MS = 2000;
 
-/** Resident memory of the browser's renderer processes (MB): the largest peak (VmHWM) and its current VmRSS. */
-async function rendererMemory(cdp: Awaited<ReturnType<Browser['newBrowserCDPSession']>>, pids?: number[]) {
-  const { processInfo } = await cdp.send('SystemInfo.getProcessInfo') as { processInfo: { type: string; id: number }[] };
-  const renderers = processInfo.filter((p) => p.type === 'renderer' && (!pids || pids.includes(p.id)));
-  let best = { pid: 0, peak_mb: 0, rss_mb: 0 };
-  for (const { id } of renderers) {
-    let status = '';
-    try { status = readFileSync(`/proc/${id}/status`, 'utf8'); } catch { continue; }
-    const kb = (field: string) => Number(new RegExp(`${field}:\\s+(\\d+) kB`).exec(status)?.[1] ?? 0);
-    if (kb('VmHWM') / 1024 > best.peak_mb) best = { pid: id, peak_mb: kb('VmHWM') / 1024, rss_mb: kb('VmRSS') / 1024 };
-  }
-  return best;
+/**
+ * Resident memory (MB) of some renderer processes, sampled every 50 ms from /proc (VmRSS): Chromium resets VmHWM
+ * itself, so the peak is the sampled maximum. `mark()` gives the peak since the last mark and the current value.
+ */
+function memorySampler(pids: number[]) {
+  const rss = () => pids.reduce((sum, pid) => {
+    try {
+      return sum + Number(/VmRSS:\s+(\d+) kB/.exec(readFileSync(`/proc/${pid}/status`, 'utf8'))?.[1] ?? 0) / 1024;
+    } catch {
+      return sum;   // a renderer that has exited
+    }
+  }, 0);
+  let peak = rss();
+  const timer = setInterval(() => { peak = Math.max(peak, rss()); }, 50);
+  return {
+    mark() {
+      const now = rss();
+      const out = { peak_mb: Math.max(peak, now), rss_mb: now, processes: pids.length };
+      peak = now;
+      return out;
+    },
+    stop: () => clearInterval(timer),
+  };
 }
 
 async function rendererPids(cdp: Awaited<ReturnType<Browser['newBrowserCDPSession']>>): Promise<number[]> {
@@ -224,14 +235,16 @@ test('speed benchmark: requests, graphs and the MatMul rate in the browser', asy
     browserInfo = await page.evaluate(() => ({ isolated: globalThis.crossOriginIsolated, cores: navigator.hardwareConcurrency }));
     expect(browserInfo).toMatchObject({ isolated: true });
     const pids = (await rendererPids(cdp)).filter((p) => !before.includes(p));
+    const memory = memorySampler(pids);
     probes.push(await page.evaluate(speedProbe));
     const origin = new URL(page.url()).origin;
     await page.evaluate(installBench, { workerUrl: `${origin}${engineWorkerPath()}`, ortSource, wasmPaths: `${origin}/ort/`, threads });
     const loaded = await page.evaluate((url) => (globalThis as unknown as { bench: PageBench }).bench.load(url), `${origin}/models/${models}/manifest.json`);
     expect(loaded, `the engine runs ${threads} threads`).toBe(threads);
-    const memoryLoaded = await rendererMemory(cdp, pids);
+    const memoryLoaded = memory.mark();
     const requests = await requestCells(page, native);
-    const memoryRequests = await rendererMemory(cdp, pids);
+    const memoryRequests = memory.mark();
+    memory.stop();
     const { graphs, matmul } = await graphCells(page, native);
     probes.push(await page.evaluate(speedProbe));
     perThreads.push({ threads, memory: { loaded: memoryLoaded, after_requests: memoryRequests }, requests, graphs, matmul });

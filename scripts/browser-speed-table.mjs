@@ -2,7 +2,7 @@
 // native phase, motionscribe.bench.native, folded in by the browser phase, e2e/bench-generation.spec.ts) and the
 // budgets in export/configs/browser_budgets.json. Every comparison is within that one run.
 import { readFileSync, writeFileSync } from 'node:fs';
-import { computeShare, decompose, gflops, ratio, scaleBudget, shareOfRate, spread, stepOverhead, verdict } from './lib/speed-math.mjs';
+import { computeBound, computeShare, decompose, gflops, ratio, scaleBudget, shareOfRate, spread, stepOverhead, verdict } from './lib/speed-math.mjs';
 
 const IN = process.argv[2] ?? 'export/results/browser_speed.json';
 const OUT = process.argv[3] ?? 'docs/results/browser_speed.md';
@@ -21,13 +21,15 @@ const threadsOf = result.browser_runs.map((r) => r.threads);
 const probe = result.host.speed_probe_ms.reduce((a, b) => a + b, 0) / result.host.speed_probe_ms.length;
 const scale = (budget) => scaleBudget(budget, probe, budgets.probe_ms);
 const bestRate = (rows) => Math.max(...rows.map((r) => r.gflops));
+/** The fastest rate (GB/s) the MatMul graphs stream their weights at: the thin, 2-row one, in practice. */
+const weightRate = (rows) => Math.max(...native.matmul.map((mm) => mm.weight_bytes / rows.find((r) => r.name === mm.name).median_ms / 1e6));
 
 function at(threads) {
   const browser = result.browser_runs.find((r) => r.threads === threads);
   const ortRun = native.native.onnxruntime[String(threads)];
   const torchRun = native.native.torch[String(threads)];
   return {
-    browser, ortRun, torchRun, rate: bestRate(browser.matmul), nativeRate: bestRate(ortRun.matmul),
+    browser, ortRun, torchRun, rate: bestRate(browser.matmul), nativeRate: bestRate(ortRun.matmul), bandwidth: weightRate(browser.matmul),
     request: (key) => browser.requests.find((r) => r.key === key),
     ortRequest: (key) => ortRun.requests.find((r) => r.key === key),
     torchRequest: (key) => torchRun?.requests.find((r) => r.key === key),
@@ -53,6 +55,9 @@ function boundText(parts) {
     + `(${ms(parts.largest.ms)} ms, ${(parts.largest.flops / 1e9).toFixed(2)} GFLOP)`;
 }
 
+const STAGES = ['text', 'tokens', 'decode', 'total'];
+const nativeStages = (row) => (row ? `${STAGES.map((k) => ms(row[`median_${k}_ms`])).join(' / ')} (${row.runs.length})` : '–');
+const stageRatios = (req, row) => STAGES.map((k) => times(ratio(req[`${k}_ms`].median, row?.[`median_${k}_ms`]))).join(' / ');
 const topOps = (key, n = 3) => Object.entries(native.profiles[key] ?? {}).slice(0, n).map(([op, s]) => `${op} ${pct(s)}`).join(', ');
 const gen = (kind) => manifest.generators.find((g) => g.kind === kind);
 const budgetKey = (g) => `${g.id}/${budgets.seconds}s${g.kind === 'masked' ? `/it${g.defaults.steps}` : ''}/guided`;
@@ -121,19 +126,19 @@ for (const threads of threadsOf) {
         + `its step graph ${step.toFixed(2)} ms alone (${stepCall.calls} steps; the graph reads its ${(native.graphs[stepCall.graph_key].weight_bytes / 1e6).toFixed(1)} MB `
         + `of weights at ${(native.graphs[stepCall.graph_key].weight_bytes / step / 1e6).toFixed(1)} GB/s)`]);
   }
-  // compute-bound graphs of the budget requests: most of their native node time is MatMul/Conv arithmetic
+  // compute-bound graphs of the budget requests (roofline: intensity above the host's balance, and not overhead-sized)
   const keys = [...new Set(manifest.generators.flatMap((g) => Object.values(cells.get(budgetKey(g)).graph_calls).flat().map((c) => c.graph_key)))];
   for (const key of keys) {
     const graph = native.graphs[key];
     const nativeMs = run.ortRun.graphs[key].median_ms;
-    if (computeShare(native.profiles[key]) < budgets.compute_bound_share) continue;
+    if (!computeBound(graph.flops, graph.weight_bytes, run.rate, run.bandwidth, budgets.compute_bound_min_ms)) continue;
     const browserMs = run.browser.graphs[key].median;
     const share = shareOfRate(graph.flops, browserMs, run.rate);
     const v = verdict(share, budgets.matmul_share, { atLeast: true });
     budgetRows.push([`${graph.graph} at the MatMul rate`, threads, pct(share), `>= ${pct(budgets.matmul_share)}`, v, `${(100 * Math.abs(v.over)).toFixed(0)} points`,
       v.met ? '' : `memory traffic and non-MatMul operators: ${ms(browserMs)} ms for ${(graph.flops / 1e9).toFixed(2)} GFLOP `
         + `(${gflops(graph.flops, browserMs).toFixed(1)} GFLOP/s against ${run.rate.toFixed(1)}); natively ${pct(shareOfRate(graph.flops, nativeMs, run.nativeRate))} `
-        + `of the native rate; native profile: ${topOps(key)}`]);
+        + `of the native rate; ${pct(1 - computeShare(native.profiles[key]))} of its native node time is outside MatMul/Conv (${topOps(key)})`]);
   }
 }
 for (const [what, threads, value, limit, v, by, bound] of budgetRows) {
@@ -144,11 +149,13 @@ lines.push('', '## Whole requests', '',
   'Browser: the engine worker\'s own timings (text encoding, token generation, decoding, the whole request; the page\'s round trip',
   'adds the messages). FLOPs: MatMul/Conv/Gemm arithmetic of every graph run the request makes (`motionscribe.bench.flops`), and',
   'the share of the browser\'s MatMul rate at that thread count the whole request reaches. Native: the same graphs and sampler',
-  '(the Python API over onnxruntime) and the torch modules (fp32 MiniLM; the shipped text graph is its int8 form), same threads.', '');
+  '(the Python API over onnxruntime; its contract sampler is plain Python, slower than the page\'s, so graph-for-graph ratios are in',
+  '"Each graph alone") and the torch modules (fp32 MiniLM; the shipped text graph is its int8 form), same threads; the ratios are',
+  'the browser\'s text / tokens / decode / whole over native\'s.', '');
 for (const threads of threadsOf) {
   const run = at(threads);
   lines.push(`### ${threads} thread${threads > 1 ? 's' : ''} (browser MatMul rate ${run.rate.toFixed(1)} GFLOP/s, native ${run.nativeRate.toFixed(1)})`, '',
-    '| request | runs | text | tokens | decode | whole request | page round trip | GFLOP | share of rate | native ORT whole (runs) | browser / ORT | torch whole (runs) | browser / torch |',
+    '| request | runs | text | tokens | decode | whole request | page round trip | GFLOP | share of rate | native ORT: text / tokens / decode / whole (runs) | browser ÷ ORT | torch: text / tokens / decode / whole (runs) | browser ÷ torch |',
     '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |');
   for (const req of run.browser.requests) {
     const cell = cells.get(req.key);
@@ -157,8 +164,7 @@ for (const threads of threadsOf) {
     const whole = req.total_ms.median;
     lines.push(`| ${req.key} | ${req.runs.length} | ${withSpread(req.text_ms)} | ${withSpread(req.tokens_ms)} | ${withSpread(req.decode_ms)} | `
       + `${withSpread(req.total_ms)} | ${ms(req.page_ms.median)} | ${(cell.flops.total / 1e9).toFixed(2)} | ${pct(shareOfRate(cell.flops.total, whole, run.rate))} | `
-      + `${ms(ortReq?.median_total_ms)} (${ortReq?.runs.length ?? 0}) | ${times(ratio(whole, ortReq?.median_total_ms))} | `
-      + `${ms(torchReq?.median_total_ms)} (${torchReq?.runs.length ?? 0}) | ${times(ratio(whole, torchReq?.median_total_ms))} |`);
+      + `${nativeStages(ortReq)} | ${stageRatios(req, ortReq)} | ${nativeStages(torchReq)} | ${stageRatios(req, torchReq)} |`);
   }
   lines.push('');
 }
@@ -167,8 +173,8 @@ lines.push('## Each graph alone', '',
   'Every graph a request runs, timed alone at its request\'s shapes (a warm-up, then the runs), in a second worker on the same',
   'onnxruntime-web build, and natively; its FLOPs, the share of the MatMul rate it reaches, the rate its weights (initialisers, each',
   'read at least once a run) pass at, and where native onnxruntime\'s profiler (1 thread) finds its time by operator.', '',
-  `| graph [input shapes] | GFLOP | weights (MB) | ${threadsOf.map((t) => `browser ${t}t ms | share ${t}t | weights GB/s ${t}t | native ${t}t ms | share | browser / native`).join(' | ')} | native profile |`,
-  `| --- | --- | --- | ${threadsOf.map(() => '--- | --- | --- | --- | --- | ---').join(' | ')} | --- |`);
+  `| graph [input shapes] | GFLOP | weights (MB) | FLOP / weight byte | ${threadsOf.map((t) => `browser ${t}t ms | share ${t}t | weights GB/s ${t}t | native ${t}t ms | share | browser / native`).join(' | ')} | native profile |`,
+  `| --- | --- | --- | --- | ${threadsOf.map(() => '--- | --- | --- | --- | --- | ---').join(' | ')} | --- |`);
 for (const [key, graph] of Object.entries(native.graphs)) {
   const cols = threadsOf.map((t) => {
     const run = at(t);
@@ -177,13 +183,15 @@ for (const [key, graph] of Object.entries(native.graphs)) {
     return `${withSpread(b)} | ${pct(shareOfRate(graph.flops, b.median, run.rate))} | ${(graph.weight_bytes / b.median / 1e6).toFixed(1)} | `
       + `${ms(n.median_ms)} | ${pct(shareOfRate(graph.flops, n.median_ms, run.nativeRate))} | ${times(ratio(b.median, n.median_ms))}`;
   });
-  lines.push(`| ${key} | ${(graph.flops / 1e9).toFixed(3)} | ${(graph.weight_bytes / 1e6).toFixed(1)} | ${cols.join(' | ')} | ${topOps(key, 4)} |`);
+  lines.push(`| ${key} | ${(graph.flops / 1e9).toFixed(3)} | ${(graph.weight_bytes / 1e6).toFixed(1)} | ${(graph.flops / graph.weight_bytes).toFixed(0)} | ${cols.join(' | ')} | ${topOps(key, 4)} |`);
 }
 
 lines.push('', '## The MatMul rate', '',
   'MatMul-only ONNX graphs (8 MatMuls in a chain, weights as initialisers, at the models\' feed-forward shapes and one large one):',
   'GFLOP/s in the browser (same onnxruntime-web build, WASM), native onnxruntime and torch. Each thread count\'s best browser rate',
-  'is the limit the shares above are taken of.', '',
+  'is the limit the shares above are taken of; the fastest rate a chain streams its weights at (the 2-row one) over it gives the',
+  `host's balance, ${threadsOf.map((t) => `${(at(t).rate / at(t).bandwidth).toFixed(1)} FLOP per weight byte at ${t} thread${t > 1 ? 's' : ''} (weights at ${at(t).bandwidth.toFixed(1)} GB/s)`).join(', ')}:`,
+  `a graph above it whose FLOPs take at least ${budgets.compute_bound_min_ms} ms at the rate is compute-bound and held to ${pct(budgets.matmul_share)} of the rate.`, '',
   `| shape | GFLOP per run | ${threadsOf.map((t) => `browser ${t}t | native ORT ${t}t | torch ${t}t | browser / native ${t}t`).join(' | ')} |`,
   `| --- | --- | ${threadsOf.map(() => '--- | --- | --- | ---').join(' | ')} |`);
 for (const mm of native.matmul) {
@@ -198,10 +206,9 @@ for (const mm of native.matmul) {
 }
 
 lines.push('', '## Memory', '',
-  'The renderer process hosting the benchmark page and its workers (WASM memories included), from /proc: peak resident (VmHWM)',
-  'and current resident (VmRSS), after the bundle loaded and after every request cell. WASM memory only grows, so the peak after',
-  'the requests is the request path\'s peak.', '',
-  '| threads | peak after load (MB) | resident after load (MB) | peak after requests (MB) | resident after requests (MB) |', '| --- | --- | --- | --- | --- |');
+  'The renderer process hosting the benchmark page and its workers (WASM memories included): resident memory (VmRSS, /proc),',
+  'sampled every 50 ms. Peak while the bundle loaded and while every request cell ran, and what stayed resident after each.', '',
+  '| threads | peak while loading (MB) | resident after loading (MB) | peak during the requests (MB) | resident after the requests (MB) |', '| --- | --- | --- | --- | --- |');
 for (const run of result.browser_runs) {
   const { loaded, after_requests: after } = run.memory;
   lines.push(`| ${run.threads} | ${loaded.peak_mb.toFixed(0)} | ${loaded.rss_mb.toFixed(0)} | ${after.peak_mb.toFixed(0)} | ${after.rss_mb.toFixed(0)} |`);

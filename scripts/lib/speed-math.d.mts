@@ -9,3 +9,4 @@ export function decompose(stages: Record<string, { ms: number; graph_ms: number;
 export function spread(values: number[]): { median: number; p10: number; p90: number };
 export const COMPUTE_OPS: string[];
 export function computeShare(profile: Record<string, number> | undefined): number;
+export function computeBound(flops: number, weightBytes: number, rateGflops: number, bandwidthGBs: number, minMs: number): boolean;

@@ -82,3 +82,13 @@ export const COMPUTE_OPS = ['MatMul', 'MatMulInteger', 'Gemm', 'Conv', 'ConvTran
 export function computeShare(profile) {
   return Object.entries(profile ?? {}).reduce((sum, [op, share]) => sum + (COMPUTE_OPS.includes(op) ? share : 0), 0);
 }
+
+/**
+ * Roofline: a graph is compute-bound when its arithmetic per weight byte (FLOPs / weight bytes) reaches the host's
+ * balance (the MatMul rate over the rate weights stream at, both measured) and its FLOPs take at least minMs at the
+ * MatMul rate (smaller graphs are held by per-call overhead whatever their intensity).
+ */
+export function computeBound(flops, weightBytes, rateGflops, bandwidthGBs, minMs) {
+  const balance = rateGflops / bandwidthGBs;
+  return flops / weightBytes >= balance && flops / rateGflops / 1e6 >= minMs;
+}

@@ -1,7 +1,7 @@
 // The speed table's arithmetic (scripts/lib/speed-math.mjs): rates, ratios, budget scaling, what bounds a request.
 import { describe, expect, it } from 'vitest';
 import {
-  computeShare, decompose, gflops, ratio, scaleBudget, shareOfRate, spread, stepOverhead, verdict,
+  computeBound, computeShare, decompose, gflops, ratio, scaleBudget, shareOfRate, spread, stepOverhead, verdict,
 } from '../../scripts/lib/speed-math.mjs';
 
 describe('speed table math', () => {
@@ -51,6 +51,14 @@ describe('speed table math', () => {
     // a graph faster than its floor at the measured rate counts its whole time as FLOPs, none as traffic
     const fast = decompose({ tokens: { ms: 50, graph_ms: 40, flops: 1.5e9 } }, rate);
     expect([fast.flops_ms, fast.memory_traffic_ms]).toEqual([40, 0]);
+  });
+
+  it('calls a graph compute-bound above the host balance and past per-call size only', () => {
+    // rate 30 GFLOP/s, weights stream at 15 GB/s: balance 2 FLOP per byte
+    expect(computeBound(3e9, 1e6, 30, 15, 1)).toBe(true);          // 3000 FLOP/B, 100 ms of arithmetic
+    expect(computeBound(9e6, 9e6, 30, 15, 1)).toBe(false);         // 1 FLOP/B: the AR step streams its weights
+    expect(computeBound(12e6, 1.5e6, 30, 15, 1)).toBe(false);      // 8 FLOP/B but 0.4 ms: overhead-sized
+    expect(computeBound(60e6, 30e6, 30, 15, 1)).toBe(true);        // exactly at the balance, 2 ms
   });
 
   it('adds up the compute operators of a profile', () => {

@@ -205,7 +205,8 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bundle", default=str(MODELS_DIR / "bandai"))
     parser.add_argument("--work", default=str(Path(tempfile.gettempdir()) / "motionscribe-bench"))
-    parser.add_argument("--runs", type=int, help="runs per cell (default: the config's)")
+    parser.add_argument("--runs", type=int, default=int(os.environ["BENCH_RUNS"]) if os.environ.get("BENCH_RUNS") else None,
+                        help="runs per cell for a quick development run (default: BENCH_RUNS, else the config's)")
     parser.add_argument("--run-id", default=os.environ.get("BENCH_RUN"), help="the id the browser phase checks")
     args = parser.parse_args(argv)
     config = json.loads(BUDGETS.read_text())["bench"]

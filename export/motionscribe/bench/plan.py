@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import onnx
+import onnx.numpy_helper
 from onnx import TensorProto, helper
 
 from ..api import token_count_for_seconds
@@ -165,5 +166,6 @@ def write_matmul_graph(shape: MatMulShape, path: Path) -> dict:
     model.ir_version = 8
     path.parent.mkdir(parents=True, exist_ok=True)
     onnx.save(model, str(path))
-    return {**asdict(shape), "flops": shape.flops, "file": path.name,
+    return {**asdict(shape), "flops": shape.flops, "weight_bytes": sum(init.nbytes for init in map(onnx.numpy_helper.to_array, inits)),
+            "file": path.name,
             "feeds": {"x": _feed("float32", [shape.m, shape.k], "randn")}}
