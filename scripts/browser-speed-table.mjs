@@ -30,6 +30,7 @@ function at(threads) {
   const torchRun = native.native.torch[String(threads)];
   return {
     browser, ortRun, torchRun, rate: bestRate(browser.matmul), nativeRate: bestRate(ortRun.matmul), bandwidth: weightRate(browser.matmul),
+    torchRate: torchRun ? bestRate(torchRun.matmul) : null,
     request: (key) => browser.requests.find((r) => r.key === key),
     ortRequest: (key) => ortRun.requests.find((r) => r.key === key),
     torchRequest: (key) => torchRun?.requests.find((r) => r.key === key),
@@ -58,6 +59,7 @@ function boundText(parts) {
 const STAGES = ['text', 'tokens', 'decode', 'total'];
 const nativeStages = (row) => (row ? `${STAGES.map((k) => ms(row[`median_${k}_ms`])).join(' / ')} (${row.runs.length})` : '–');
 const stageRatios = (req, row) => STAGES.map((k) => times(ratio(req[`${k}_ms`].median, row?.[`median_${k}_ms`]))).join(' / ');
+const nativeShare = (cell, row, rate) => (row && rate ? pct(shareOfRate(cell.flops.total, row.median_total_ms, rate)) : '–');
 const topOps = (key, n = 3) => Object.entries(native.profiles[key] ?? {}).slice(0, n).map(([op, s]) => `${op} ${pct(s)}`).join(', ');
 const gen = (kind) => manifest.generators.find((g) => g.kind === kind);
 const budgetKey = (g) => `${g.id}/${budgets.seconds}s${g.kind === 'masked' ? `/it${g.defaults.steps}` : ''}/guided`;
@@ -82,6 +84,22 @@ const lines = [
   `  browser phase ${result.host.load_1min_before.toFixed(2)} before, ${result.host.load_1min_after.toFixed(2)} after.`,
   `- Runs: ${result.bench.runs} per cell after one warm-up, fewer (at least ${result.bench.min_runs}) once a cell has run ${result.bench.browser_cell_seconds} s`,
   `  in the browser or ${native.runs.cell_seconds} s natively; every table gives its run counts. Times are medians, with p10–p90 in brackets.`,
+  '',
+  `## At a glance (${budgets.seconds} s of motion, guided at the generator's defaults)`,
+  '',
+  '| generator | threads | whole request (ms) | browser ÷ native onnxruntime | browser ÷ torch | GFLOP | browser MatMul rate (GFLOP/s) | share of it | native rate | native share |',
+  '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |',
+  ...threadsOf.flatMap((t) => manifest.generators.map((g) => {
+    const run = at(t);
+    const key = budgetKey(g);
+    const req = run.request(key);
+    const ortReq = run.ortRequest(key);
+    const { flops } = cells.get(key);
+    return `| ${g.id}${g.kind === 'masked' ? ` (${g.defaults.steps} iterations)` : ''} | ${t} | ${withSpread(req.total_ms)} | `
+      + `${times(ratio(req.total_ms.median, ortReq?.median_total_ms))} | ${times(ratio(req.total_ms.median, run.torchRequest(key)?.median_total_ms))} | `
+      + `${(flops.total / 1e9).toFixed(2)} | ${run.rate.toFixed(1)} | ${pct(shareOfRate(flops.total, req.total_ms.median, run.rate))} | `
+      + `${run.nativeRate.toFixed(1)} | ${ortReq ? pct(shareOfRate(flops.total, ortReq.median_total_ms, run.nativeRate)) : '–'} |`;
+  })),
   '',
   `## Budgets (${budgets.seconds} s of motion, warm, guided at the generator's defaults)`,
   '',
@@ -154,9 +172,9 @@ lines.push('', '## Whole requests', '',
   'the browser\'s text / tokens / decode / whole over native\'s.', '');
 for (const threads of threadsOf) {
   const run = at(threads);
-  lines.push(`### ${threads} thread${threads > 1 ? 's' : ''} (browser MatMul rate ${run.rate.toFixed(1)} GFLOP/s, native ${run.nativeRate.toFixed(1)})`, '',
-    '| request | runs | text | tokens | decode | whole request | page round trip | GFLOP | share of rate | native ORT: text / tokens / decode / whole (runs) | browser ÷ ORT | torch: text / tokens / decode / whole (runs) | browser ÷ torch |',
-    '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |');
+  lines.push(`### ${threads} thread${threads > 1 ? 's' : ''} (MatMul rate: browser ${run.rate.toFixed(1)} GFLOP/s, native onnxruntime ${run.nativeRate.toFixed(1)}, torch ${run.torchRate?.toFixed(1) ?? '–'})`, '',
+    '| request | runs | text | tokens | decode | whole request | page round trip | GFLOP | share of rate | native ORT: text / tokens / decode / whole (runs) | ORT share of its rate | browser ÷ ORT | torch: text / tokens / decode / whole (runs) | torch share of its rate | browser ÷ torch |',
+    '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |');
   for (const req of run.browser.requests) {
     const cell = cells.get(req.key);
     const ortReq = run.ortRequest(req.key);
@@ -164,7 +182,8 @@ for (const threads of threadsOf) {
     const whole = req.total_ms.median;
     lines.push(`| ${req.key} | ${req.runs.length} | ${withSpread(req.text_ms)} | ${withSpread(req.tokens_ms)} | ${withSpread(req.decode_ms)} | `
       + `${withSpread(req.total_ms)} | ${ms(req.page_ms.median)} | ${(cell.flops.total / 1e9).toFixed(2)} | ${pct(shareOfRate(cell.flops.total, whole, run.rate))} | `
-      + `${nativeStages(ortReq)} | ${stageRatios(req, ortReq)} | ${nativeStages(torchReq)} | ${stageRatios(req, torchReq)} |`);
+      + `${nativeStages(ortReq)} | ${nativeShare(cell, ortReq, run.nativeRate)} | ${stageRatios(req, ortReq)} | `
+      + `${nativeStages(torchReq)} | ${nativeShare(cell, torchReq, run.torchRate)} | ${stageRatios(req, torchReq)} |`);
   }
   lines.push('');
 }
