@@ -82,8 +82,10 @@ const lines = [
   `  below are scaled by ${Math.max(1, probe / budgets.probe_ms).toFixed(2)} (probe / ${budgets.probe_ms}, never below 1); shares of the MatMul rate are not scaled.`,
   `- Load average (1 min): native phase ${native.host.load_1min_before.toFixed(2)} before, ${native.host.load_1min_after.toFixed(2)} after;`,
   `  browser phase ${result.host.load_1min_before.toFixed(2)} before, ${result.host.load_1min_after.toFixed(2)} after.`,
-  `- Runs: ${result.bench.runs} per cell after one warm-up, fewer (at least ${result.bench.min_runs}) once a cell has run ${result.bench.browser_cell_seconds} s`,
-  `  in the browser or ${native.runs.cell_seconds} s natively; every table gives its run counts. Times are medians, with p10–p90 in brackets.`,
+  `- Cells: each generator at ${result.bench.seconds.join(', ')} s, guided (its default scale) and unguided; the masked one at its shipped`,
+  `  ${gen('masked')?.defaults.steps ?? '–'} iterations, and at ${result.bench.masked_iterations.join(', ')} at ${Math.max(...result.bench.seconds)} s (the sweep at one duration keeps the run near 10 minutes).`,
+  `- Runs: ${result.bench.runs} per cell after one warm-up, fewer once a cell has run ${result.bench.browser_cell_seconds} s in the browser (at least ${result.bench.min_runs})`,
+  `  or ${native.runs.cell_seconds} s natively (at least ${native.runs.min_runs}): the slowest cells; every table gives its run counts. Times are medians, p10–p90 in brackets.`,
   '',
   `## At a glance (${budgets.seconds} s of motion, guided at the generator's defaults)`,
   '',
@@ -191,7 +193,8 @@ for (const threads of threadsOf) {
 lines.push('## Each graph alone', '',
   'Every graph a request runs, timed alone at its request\'s shapes (a warm-up, then the runs), in a second worker on the same',
   'onnxruntime-web build, and natively; its FLOPs, the share of the MatMul rate it reaches, the rate its weights (initialisers, each',
-  'read at least once a run) pass at, and where native onnxruntime\'s profiler (1 thread) finds its time by operator.', '',
+  'read at least once a run) pass at, and where native onnxruntime\'s profiler (1 thread) finds its time by operator (onnxruntime-web',
+  '1.30 writes its profile into the WASM module\'s own file system, out of reach, so the native profile stands in). ×n: runs.', '',
   `| graph [input shapes] | GFLOP | weights (MB) | FLOP / weight byte | ${threadsOf.map((t) => `browser ${t}t ms | share ${t}t | weights GB/s ${t}t | native ${t}t ms | share | browser / native`).join(' | ')} | native profile |`,
   `| --- | --- | --- | --- | ${threadsOf.map(() => '--- | --- | --- | --- | --- | ---').join(' | ')} | --- |`);
 for (const [key, graph] of Object.entries(native.graphs)) {
@@ -199,8 +202,8 @@ for (const [key, graph] of Object.entries(native.graphs)) {
     const run = at(t);
     const b = run.browser.graphs[key];
     const n = run.ortRun.graphs[key];
-    return `${withSpread(b)} | ${pct(shareOfRate(graph.flops, b.median, run.rate))} | ${(graph.weight_bytes / b.median / 1e6).toFixed(1)} | `
-      + `${ms(n.median_ms)} | ${pct(shareOfRate(graph.flops, n.median_ms, run.nativeRate))} | ${times(ratio(b.median, n.median_ms))}`;
+    return `${withSpread(b)} ×${b.runs} | ${pct(shareOfRate(graph.flops, b.median, run.rate))} | ${(graph.weight_bytes / b.median / 1e6).toFixed(1)} | `
+      + `${ms(n.median_ms)} ×${n.runs} | ${pct(shareOfRate(graph.flops, n.median_ms, run.nativeRate))} | ${times(ratio(b.median, n.median_ms))}`;
   });
   lines.push(`| ${key} | ${(graph.flops / 1e9).toFixed(3)} | ${(graph.weight_bytes / 1e6).toFixed(1)} | ${(graph.flops / graph.weight_bytes).toFixed(0)} | ${cols.join(' | ')} | ${topOps(key, 4)} |`);
 }
@@ -208,7 +211,7 @@ for (const [key, graph] of Object.entries(native.graphs)) {
 lines.push('', '## The MatMul rate', '',
   'MatMul-only ONNX graphs (8 MatMuls in a chain, weights as initialisers, at the models\' feed-forward shapes and one large one):',
   'GFLOP/s in the browser (same onnxruntime-web build, WASM), native onnxruntime and torch. Each thread count\'s best browser rate',
-  'is the limit the shares above are taken of; the fastest rate a chain streams its weights at (the 2-row one) over it gives the',
+  'is the limit the shares above are taken of (×n: runs); the fastest rate a chain streams its weights at (the 2-row one) over it gives the',
   `host's balance, ${threadsOf.map((t) => `${(at(t).rate / at(t).bandwidth).toFixed(1)} FLOP per weight byte at ${t} thread${t > 1 ? 's' : ''} (weights at ${at(t).bandwidth.toFixed(1)} GB/s)`).join(', ')}:`,
   `a graph above it whose FLOPs take at least ${budgets.compute_bound_min_ms} ms at the rate is compute-bound and held to ${pct(budgets.matmul_share)} of the rate.`, '',
   `| shape | GFLOP per run | ${threadsOf.map((t) => `browser ${t}t | native ORT ${t}t | torch ${t}t | browser / native ${t}t`).join(' | ')} |`,
@@ -219,7 +222,7 @@ for (const mm of native.matmul) {
     const b = run.browser.matmul.find((r) => r.name === mm.name);
     const n = run.ortRun.matmul.find((r) => r.name === mm.name);
     const torchRate = run.torchRun?.matmul.find((r) => r.name === mm.name);
-    return `${b.gflops.toFixed(1)} | ${n.gflops.toFixed(1)} | ${torchRate ? torchRate.gflops.toFixed(1) : '–'} | ${pct(ratio(b.gflops, n.gflops))}`;
+    return `${b.gflops.toFixed(1)} ×${b.runs} | ${n.gflops.toFixed(1)} ×${n.runs} | ${torchRate ? `${torchRate.gflops.toFixed(1)} ×${torchRate.runs}` : '–'} | ${pct(ratio(b.gflops, n.gflops))}`;
   });
   lines.push(`| ${mm.name} | ${(mm.flops / 1e9).toFixed(3)} | ${cols.join(' | ')} |`);
 }
