@@ -19,6 +19,7 @@ const withSpread = (s) => `${ms(s.median)} (${ms(s.p10)}–${ms(s.p90)})`;
 const cells = new Map(native.cells.map((c) => [c.key, c]));
 const threadsOf = result.browser_runs.map((r) => r.threads);
 const probe = result.host.speed_probe_ms.reduce((a, b) => a + b, 0) / result.host.speed_probe_ms.length;
+const busy = Math.max(native.host.load_1min_before, native.host.load_1min_after, result.host.load_1min_before, result.host.load_1min_after) > result.host.cpus;
 const scale = (budget) => scaleBudget(budget, probe, budgets.probe_ms);
 const bestRate = (rows) => Math.max(...rows.map((r) => r.gflops));
 /** The fastest rate (GB/s) the MatMul graphs stream their weights at: the thin, 2-row one, in practice. */
@@ -82,6 +83,8 @@ const lines = [
   `  below are scaled by ${Math.max(1, probe / budgets.probe_ms).toFixed(2)} (probe / ${budgets.probe_ms}, never below 1); shares of the MatMul rate are not scaled.`,
   `- Load average (1 min): native phase ${native.host.load_1min_before.toFixed(2)} before, ${native.host.load_1min_after.toFixed(2)} after;`,
   `  browser phase ${result.host.load_1min_before.toFixed(2)} before, ${result.host.load_1min_after.toFixed(2)} after.`,
+  ...(busy ? [`- The host was busy: its load average passed its ${result.host.cpus} CPUs, so other work shared the cores. The times are slower`,
+    '  than a quiet host\'s, and the phases, minutes apart, may have shared them unevenly: read the probes beside each phase.'] : []),
   `- Cells: each generator at ${result.bench.seconds.join(', ')} s, guided (its default scale) and unguided; the masked one at its shipped`,
   `  ${gen('masked')?.defaults.steps ?? '–'} iterations, and at ${result.bench.masked_iterations.join(', ')} at ${Math.max(...result.bench.seconds)} s (the sweep at one duration keeps the run near 10 minutes).`,
   `- Runs: ${result.bench.runs} per cell after one warm-up, fewer once a cell has run ${result.bench.browser_cell_seconds} s in the browser (at least ${result.bench.min_runs})`,
