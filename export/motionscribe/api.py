@@ -67,6 +67,13 @@ class Bundle:
             return None
         return Understanding.load(self.folder / entry["file"], self.manifest["text_encoder"]["onnx"]["sha256"])
 
+    def check_style(self, style: str) -> None:
+        """A style-menu style must be one of the bundle's; RequestError otherwise, before any model runs."""
+        if self.understanding is None:
+            raise RequestError("This bundle has no understanding file, so it offers no style menu")
+        if style not in self.understanding.style_ids:
+            raise RequestError(f"Unknown style {style!r}; this bundle knows: {', '.join(self.understanding.style_ids)}")
+
     def understand(self, text: str, sentence: np.ndarray | None = None) -> UnderstoodAs | None:
         """How `text` is understood (nearest known content and style, in or out of domain); None without an
         understanding file. `sentence` is the prompt's embedding when already encoded."""
@@ -210,7 +217,7 @@ class Bundle:
 
     def generate(self, text: str, *, generator: str | None = None, seconds: float | str = "auto",
                  token_count: int | None = None, seed: int = 0, prefix: Sequence[int] = (),
-                 **sampling_overrides) -> GeneratedMotion:
+                 style: str | None = None, **sampling_overrides) -> GeneratedMotion:
         """Text to motion as the app's engine does it: `seconds` "auto" or a duration, or an exact
         token_count; sampling overrides (temperature, top_k, top_p, guidance_scale, steps) over the
         generator's manifest defaults.
@@ -225,6 +232,10 @@ class Bundle:
         `prefix` (autoregressive generators): keep these first codes (say a motion's tokens[:k]) and write the
         rest, as contracts/README.md's "Autoregressive prefix" says; the motion then has at least k + 1 tokens,
         and a fixed duration must exceed k tokens.
+
+        `style` (a style id of the bundle's understanding file, the app's style menu): the generator reads the
+        style caption of the content the prompt is understood as instead of the prompt itself
+        (motionscribe.understanding); an unknown style is a RequestError listing the known ones.
 
         The motion's understood_as says how the prompt was read (nearest known content and style); a prompt
         outside what the bundle was trained on, or not in English, also warns OutOfDomainWarning (the motion is
@@ -241,12 +252,18 @@ class Bundle:
         asked = token_count * self.tokenizer(gen["tokenizer"])["downsample"] / fps if exact else seconds
         if len(prefix) and gen["kind"] == "autoregressive":
             check_prefix(prefix, gen["special_tokens"]["end"], gen["max_tokens"], token_count)
+        if style is not None:
+            self.check_style(style)
         encoded = self.encode_text(text)
         understood = self.understand(text, encoded.sentence)
         if understood is not None and not understood.in_domain:
             warnings.warn(understood.message(self.understanding.known), OutOfDomainWarning, stacklevel=2)
+        conditioning = text if style is None else self.understanding.conditioning(text, encoded.sentence[0], style)
+        if conditioning != text:
+            encoded = self.encode_text(conditioning)
         codes = self.tokens(gen, encoded, settings, seed, token_count, prefix=prefix)
         made = provenance.generation_provenance(self.manifest, gen, prompt=text, seed=seed, duration=asked,
-                                                token_count=len(codes), settings=settings, prefix=prefix)
+                                                token_count=len(codes), settings=settings, prefix=prefix,
+                                                style=style, conditioning=conditioning)
         return GeneratedMotion(self.decode(gen["tokenizer"], codes), codes, fps, gen["id"], seed, settings,
                                clamped_from, understood, made)

@@ -24,7 +24,7 @@ def _duration(seconds) -> str | float:
 
 
 def generation_provenance(manifest: dict, gen: dict, *, prompt: str, seed: int, duration, token_count: int,
-                          settings, prefix=()) -> dict:
+                          settings, prefix=(), style: str | None = None, conditioning: str | None = None) -> dict:
     """A plain generation's provenance (source "generated", created now, this API as the app). An
     autoregressive generation from a prefix of k codes records one edit, "resample_from" step k: the first k
     codes were kept (from the motion it continues) and the rest written by this prompt and seed."""
@@ -37,6 +37,8 @@ def generation_provenance(manifest: dict, gen: dict, *, prompt: str, seed: int, 
            "generator": {"id": gen["id"], "title": gen["title"], "kind": gen["kind"]}, "seed": int(seed),
            "duration": _duration(duration), "token_count": int(token_count),
            "sampling": _sampling(settings, gen["kind"]), "bundle": bundle}
+    if style is not None:
+        out["style"] = {"id": style, "conditioning": conditioning}
     if len(prefix):
         out["edits"] = [{"kind": "resample_from", "start_step": len(prefix), "token_count": int(token_count),
                          "prompt": prompt, "seed": int(seed)}]

@@ -13,6 +13,12 @@ The rule, for a prompt with sentence embedding e (L2-normalised, as the text enc
 - in_domain = english and score >= threshold; the threshold and how it was picked are in the file;
 - suggestions: the nearest exemplars, at most one per content, best first;
 - weak: the content has fewer source clips than the file's weak_below_clips.
+
+The style menu (issue 18): a prompt generated with a style picked explicitly is not read by the generator as
+typed. Its conditioning text is the style caption "A person <phrase> <adverb>." (the understood content's
+`phrase`, the picked style's `adverb`, both from the file), one of the caption bank's own training shapes
+("{subject} {present} {adv_post}"), so the style the menu names is the style the generator was taught with
+those words. Without a picked style the prompt is read as typed.
 """
 from __future__ import annotations
 
@@ -95,6 +101,10 @@ class Understanding:
         self.threshold = float(data["threshold"])
         self.contents = data["contents"]
         self.styles = data["styles"]
+        missing = [x["id"] for x in self.contents if "phrase" not in x] + [x["id"] for x in self.styles if "adverb" not in x]
+        if missing:
+            raise ValueError(f"understanding file: no style-menu phrase or adverb for {', '.join(missing)} "
+                             "(rebuild it: python -m motionscribe.eval.understanding)")
         ex = data["exemplars"]
         self.texts = list(ex["texts"])
         self.content_of = np.asarray(ex["content"], np.int64)
@@ -117,6 +127,25 @@ class Understanding:
             raise ValueError(f"{path}: its exemplars were embedded by text encoder {recorded}, and this bundle's is "
                              f"{encoder_sha256}; rebuild it (python -m motionscribe.eval.understanding)")
         return understanding
+
+    @cached_property
+    def style_ids(self) -> list[str]:
+        return [s["id"] for s in self.styles]
+
+    def style_caption(self, content: str, style: str) -> str:
+        """The style menu's conditioning text for `content` in `style` (ids), e.g. 'A person walks backward wearily.'"""
+        phrase = next((c["phrase"] for c in self.contents if c["id"] == content), None)
+        adverb = next((s["adverb"] for s in self.styles if s["id"] == style), None)
+        if phrase is None:
+            raise ValueError(f"unknown content {content!r}")
+        if adverb is None:
+            raise ValueError(f"unknown style {style!r}; this bundle knows: {', '.join(self.style_ids)}")
+        return f"A person {phrase} {adverb}."
+
+    def conditioning(self, text: str, embedding: np.ndarray, style: str | None) -> str:
+        """What the generator reads for `text`: the text itself, or with a picked `style` the style caption of
+        the content `text` is understood as."""
+        return text if style is None else self.style_caption(self(text, embedding).content, style)
 
     @cached_property
     def known(self) -> list[str]:

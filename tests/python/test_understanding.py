@@ -152,6 +152,24 @@ def test_golden_is_what_the_shipped_file_gives(shipped):
         assert (got.content, got.style, got.english, got.in_domain, got.nearest, got.suggestions, got.line()) == \
             (case["content"], case["style"], case["english"], case["in_domain"], case["nearest"], case["suggestions"], case["line"])
         assert got.score == pytest.approx(case["score"], abs=1e-9)
+        assert shipped.conditioning(case["text"], e, case["menu_style"]) == case["conditioning"]
+    assert len({c["menu_style"] for c in golden["cases"]}) >= 10
+
+
+def test_a_picked_style_conditions_on_the_style_caption_of_the_understood_content(shipped):
+    walk_back = next(i for i, t in enumerate(shipped.texts) if shipped.contents[shipped.content_of[i]]["id"] == "walk-back")
+    e = shipped.embeddings[walk_back]
+    assert shipped.conditioning("x", e, None) == "x"
+    caption = shipped.conditioning("backwards, please", e, "tired")
+    bank = load_bank()
+    assert caption == f"A person {bank['contents']['walk-back']['present'][0]} {bank['styles']['tired']['adv_post'][0]}."
+    assert sorted(shipped.style_ids) == sorted(bank["styles"])
+    with pytest.raises(ValueError, match="unknown style 'sleepy'; this bundle knows: .*tired"):
+        shipped.style_caption("walk-back", "sleepy")
+    broken = json.loads((BANDAI / "understanding.json").read_text())
+    del broken["styles"][0]["adverb"]
+    with pytest.raises(ValueError, match="no style-menu phrase or adverb for " + broken["styles"][0]["id"]):
+        Understanding(broken)
 
 
 def test_a_damaged_understanding_file_fails_bundle_validation(tmp_path):
@@ -184,3 +202,20 @@ def test_generate_says_how_the_prompt_was_understood_and_warns_out_of_domain():
     assert not motion.understood_as.in_domain and motion.frames.shape == (20, 18, 2)     # still made: 1 s at 20 fps
     with pytest.warns(OutOfDomainWarning, match="not trained on motion like this"):
         bundle.generate("cooking dinner in the kitchen", generator="ar_conv2d", seconds=1, seed=1)
+
+
+def test_the_style_menu_in_the_python_api():
+    from motionscribe.api import Bundle
+    from motionscribe.requests import RequestError
+
+    bundle = Bundle(BANDAI)
+    plain = bundle.generate("a person walks backward", generator="ar_conv2d", seconds=1, seed=3)
+    styled = bundle.generate("a person walks backward", generator="ar_conv2d", seconds=1, seed=3, style="elderly")
+    caption = bundle.understanding.style_caption("walk-back", "elderly")
+    assert styled.provenance["style"] == {"id": "elderly", "conditioning": caption} and "style" not in plain.provenance
+    assert styled.provenance["prompt"] == "a person walks backward"
+    # the generator read the caption: the same tokens as prompting with the caption itself
+    direct = bundle.generate(caption, generator="ar_conv2d", seconds=1, seed=3)
+    assert np.array_equal(styled.tokens, direct.tokens) and not np.array_equal(styled.tokens, plain.tokens)
+    with pytest.raises(RequestError, match="Unknown style 'sleepy'; this bundle knows: .*elderly"):
+        bundle.generate("a person walks backward", generator="ar_conv2d", seconds=1, style="sleepy")

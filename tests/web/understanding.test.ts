@@ -16,7 +16,7 @@ const FIXTURES = path.join(ROOT, 'public/models/fixtures');
 
 interface GoldenCase {
   text: string; content: string; style: string | null; score: number; english: boolean; in_domain: boolean;
-  weak: boolean; nearest: string; suggestions: string[]; line: string;
+  weak: boolean; nearest: string; suggestions: string[]; line: string; menu_style: string; conditioning: string;
 }
 const readJson = <T>(file: string): T => JSON.parse(readFileSync(file, 'utf8')) as T;
 const understanding = new Understanding(readJson<UnderstandingFile>(FILE));
@@ -48,6 +48,22 @@ describe('the rule, against the Python golden', () => {
       nearest: want.nearest, suggestions: want.suggestions, line: want.line,
     });
     expect(got.score).toBeCloseTo(want.score, 9);
+    expect(understanding.conditioning(want.text, embeddings[i], want.menu_style)).toBe(want.conditioning);
+    expect(understanding.conditioning(want.text, embeddings[i], undefined)).toBe(want.text);
+  });
+});
+
+describe('the style menu', () => {
+  it('offers every style of the file and refuses one it does not know', () => {
+    expect(understanding.styles.map((s) => s.id)).toContain('elderly');
+    expect(understanding.styles).toHaveLength(19);
+    expect(understanding.styleCaption('walk-back', 'tired')).toMatch(/^A person .+ wearily\.$/);
+    expect(() => understanding.styleCaption('walk-back', 'sleepy')).toThrow(/Unknown style "sleepy"; this bundle knows: .*tired/);
+  });
+  it('refuses a file without the style caption words', () => {
+    const file = readJson<UnderstandingFile>(FILE);
+    delete (file.styles[0] as { adverb?: string }).adverb;
+    expect(() => new Understanding(file)).toThrow(new RegExp(`no style-menu phrase or adverb for ${file.styles[0].id}`));
   });
 });
 
@@ -95,10 +111,26 @@ describe('the engine', () => {
     expect(result.understood).toEqual(understood);
   });
 
+  it('generates a picked style from the style caption, and refuses an unknown style before any model runs', async () => {
+    const engine = await load(bundleWithUnderstanding());
+    const understood = (await engine.understand('a person walks forward'))!;
+    const styled = await engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3, style: 'elderly' });
+    const caption = understanding.styleCaption(understood.content, 'elderly');
+    expect(styled.style).toEqual({ id: 'elderly', conditioning: caption });
+    expect(styled.understood).toEqual(understood);
+    const direct = await engine.generate({ text: caption, seconds: 1, seed: 3 });
+    expect(Array.from(styled.tokens)).toEqual(Array.from(direct.tokens));
+    expect((await engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3 })).style).toBeUndefined();
+    await expect(engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3, style: 'sleepy' }))
+      .rejects.toThrow(/Unknown style "sleepy"/);
+  });
+
   it('says nothing for a bundle without an understanding file', async () => {
     const engine = await load(path.join(FIXTURES, 'manifest.json'));
     expect(await engine.understand('a person walks forward')).toBeNull();
     expect((await engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3 })).understood).toBeUndefined();
+    await expect(engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3, style: 'elderly' }))
+      .rejects.toThrow(/no understanding file/);
   });
 
   it('refuses a damaged understanding file, naming it', async () => {

@@ -26,6 +26,8 @@ export interface GenerateRequest extends SamplingSettings {
   inpaint?: { tokens: Int32Array; editable: Uint8Array };
   /** Autoregressive generators: codes written at steps 0..k-1 instead of drawn (continue, regenerate from step k). */
   prefix?: Int32Array;
+  /** A style id of the style menu: the generator reads the understood content's style caption (engine/understanding.ts). */
+  style?: string;
 }
 
 /** One segment of a chain: its prompt and duration, and optionally a body-part prompt over some columns. */
@@ -80,6 +82,8 @@ export interface GenerateResult {
   decoded?: Float32Array;
   /** How the prompt was understood; absent for a bundle without an understanding file, and for chains. */
   understood?: Understood;
+  /** With a style-menu style: the style id and the text the generator read instead of the prompt. */
+  style?: { id: string; conditioning: string };
 }
 
 /** How a prompt was understood (engine/understanding.ts; the Python side is motionscribe.understanding). */
@@ -103,7 +107,11 @@ export interface Understood {
   suggestions: string[];
   /** Every content the bundle knows, as labels. */
   known: string[];
+  /** The styles the style menu offers. */
+  styles: StyleOption[];
 }
+
+export interface StyleOption { id: string; label: string }
 
 export interface ReconstructRequest {
   /** Flat [T, 18, 2] in motion units, every joint present. */

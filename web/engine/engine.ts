@@ -327,8 +327,15 @@ export class Engine {
     const tokenized = this.text.tokenize(req.text);
     const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
 
+    if (req.style !== undefined && !this.understanding) throw new GenerateRequestError('This bundle has no understanding file, so it offers no style menu');
+    if (req.style !== undefined && !this.understanding!.styles.some((st) => st.id === req.style)) {
+      throw new GenerateRequestError(`Unknown style "${req.style}"; this bundle knows: ${this.understanding!.styles.map((st) => st.id).join(', ')}`);
+    }
+
     onProgress({ stage: 'text', done: 0, total: 1 });
-    const text = await this.text.encodeTokens(tokenized);
+    const prompt = await this.text.encodeTokens(tokenized);
+    const conditioning = this.understanding?.conditioning(req.text, prompt.sentenceEmbedding, req.style) ?? req.text;
+    const text = conditioning === req.text ? prompt : await this.text.encodeTokens(this.text.tokenize(conditioning));
     const textDone = now();
     onProgress({ stage: 'text', done: 1, total: 1 });
 
@@ -370,7 +377,8 @@ export class Engine {
       generator: spec.id,
       seed: req.seed,
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
-      ...(this.understanding && { understood: this.understanding.understand(req.text, text.sentenceEmbedding) }),
+      ...(this.understanding && { understood: this.understanding.understand(req.text, prompt.sentenceEmbedding) }),
+      ...(req.style !== undefined && { style: { id: req.style, conditioning } }),
     };
   }
 }

@@ -1,9 +1,10 @@
 // How a prompt was understood: the known caption nearest to its sentence embedding, that caption's content
 // and style, and whether the prompt lies inside what the bundle was trained on. The rule is written once,
 // in export/motionscribe/understanding.py (its docstring); this is its TypeScript side, held to it by
-// tests/web/understanding.test.ts on the Python golden (tests/fixtures/golden/understanding.json).
+// tests/web/understanding.test.ts on the Python golden (tests/fixtures/golden/understanding.json). The
+// style menu's rule (a picked style makes the generator read the style caption) is written there too.
 import type { Manifest } from '../contracts/manifest';
-import type { Understood } from './api';
+import type { StyleOption, Understood } from './api';
 import { LoadError, type Loader } from './loader';
 
 export const UNDERSTANDING_FORMAT = 'motionscribe-understanding';
@@ -15,8 +16,10 @@ export interface UnderstandingFile {
   version: number;
   threshold: number;
   weak_below_clips: number;
-  contents: (Labelled & { weak: boolean })[];
-  styles: Labelled[];
+  /** phrase: the content's present-tense phrase of the style caption ("walks backward"). */
+  contents: (Labelled & { weak: boolean; phrase: string })[];
+  /** adverb: the style's words of the style caption ("wearily"). */
+  styles: (Labelled & { adverb: string })[];
   language: { non_latin_above: number; english: string[]; foreign: string[] };
   exemplars: {
     texts: string[]; content: number[]; style: number[];
@@ -67,6 +70,10 @@ export class Understanding {
     if (ex.texts.length !== rows || ex.content.length !== rows || ex.style.length !== rows) {
       throw new UnderstandingError('understanding exemplars: texts, content, style and embeddings differ in length');
     }
+    const missing = [...file.contents.filter((c) => typeof c.phrase !== 'string'), ...file.styles.filter((st) => typeof st.adverb !== 'string')];
+    if (missing.length > 0) {
+      throw new UnderstandingError(`understanding file: no style-menu phrase or adverb for ${missing.map((m) => m.id).join(', ')} (rebuild it: python -m motionscribe.eval.understanding)`);
+    }
     this.rows = rows;
     this.hidden = hidden;
     this.embeddings = decodeFloat32(ex.embeddings.data, rows * hidden);
@@ -74,6 +81,25 @@ export class Understanding {
     this.known = file.contents.map((c) => c.label);
     this.english = new Set(file.language.english);
     this.foreign = new Set(file.language.foreign);
+  }
+
+  /** The style menu's choices, in the file's order. */
+  get styles(): StyleOption[] {
+    return this.file.styles.map(({ id, label }) => ({ id, label }));
+  }
+
+  /** The style menu's conditioning text for `content` in `style` (ids), e.g. 'A person walks backward wearily.' */
+  styleCaption(content: string, style: string): string {
+    const phrase = this.file.contents.find((c) => c.id === content)?.phrase;
+    const adverb = this.file.styles.find((st) => st.id === style)?.adverb;
+    if (phrase === undefined) throw new UnderstandingError(`Unknown content "${content}"`);
+    if (adverb === undefined) throw new UnderstandingError(`Unknown style "${style}"; this bundle knows: ${this.file.styles.map((st) => st.id).join(', ')}`);
+    return `A person ${phrase} ${adverb}.`;
+  }
+
+  /** What the generator reads for `text`: the text itself, or with a picked `style` the style caption of its understood content. */
+  conditioning(text: string, embedding: ArrayLike<number>, style: string | undefined): string {
+    return style === undefined ? text : this.styleCaption(this.understand(text, embedding).content, style);
   }
 
   /** False for a prompt with a letter past non_latin_above, or with more foreign than English function words. */
@@ -122,7 +148,7 @@ export class Understanding {
     return {
       content: content.id, contentLabel: content.label, style: style?.id ?? null, styleLabel: style?.label ?? null,
       score, english, inDomain: english && score >= this.threshold, weak: content.weak, nearest: texts[best],
-      suggestions, known: this.known,
+      suggestions, known: this.known, styles: this.styles,
     };
   }
 }

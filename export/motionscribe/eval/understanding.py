@@ -165,9 +165,10 @@ def build_file(bundle_dir: Path, data: Path, per_pair: int = EXEMPLARS_PER_PAIR)
         "threshold_rule": (f"highest score letting >= {PASS_SHARE:.0%} of the in-domain prompts of "
                            f"{repo_relative(CALIBRATION)} pass"),
         "weak_below_clips": WEAK_BELOW_CLIPS,
-        "contents": [{"id": c, "label": bank["contents"][c]["ing"][0], "clips": content_clips[c],
-                      "weak": content_clips[c] < WEAK_BELOW_CLIPS} for c in contents],
-        "styles": [{"id": s, "label": s.replace("-", " "), "clips": style_clips[s]} for s in styles],
+        "contents": [{"id": c, "label": bank["contents"][c]["ing"][0], "phrase": bank["contents"][c]["present"][0],
+                      "clips": content_clips[c], "weak": content_clips[c] < WEAK_BELOW_CLIPS} for c in contents],
+        "styles": [{"id": s, "label": s.replace("-", " "), "adverb": bank["styles"][s]["adv_post"][0],
+                    "clips": style_clips[s]} for s in styles],
         "language": {"non_latin_above": 0x24F, "english": ENGLISH_WORDS, "foreign": FOREIGN_WORDS},
         "exemplars": {"texts": texts, "content": content_of, "style": style_of,
                       "embeddings": encode_matrix(encode(texts))},
@@ -259,11 +260,12 @@ def golden(understanding: Understanding, calibration: dict, count: int = 12) -> 
     lookup = dict(zip(calibration["inside_texts"] + calibration["outside_texts"], emb))
     embeddings = np.stack([lookup[t] for t in texts])
     cases = []
-    for t, e in zip(texts, embeddings):
+    for i, (t, e) in enumerate(zip(texts, embeddings)):
         u = understanding(t, e)
+        menu = understanding.style_ids[i % len(understanding.style_ids)]
         cases.append({"text": t, "content": u.content, "style": u.style, "score": u.score, "english": u.english,
                       "in_domain": u.in_domain, "weak": u.weak, "nearest": u.nearest, "suggestions": u.suggestions,
-                      "line": u.line()})
+                      "line": u.line(), "menu_style": menu, "conditioning": understanding.conditioning(t, e, menu)})
     return {"description": "Prompts, their sentence embeddings (the bandai bundle's encoder) and what "
                            "motionscribe.understanding makes of them with public/models/bandai/understanding.json; "
                            "tests/web/understanding.test.ts runs web/engine/understanding.ts on the same embeddings.",
