@@ -1,6 +1,7 @@
 // "Understood as" under the prompt, on the shipped bandai bundle (the fixture bundle's hashed text encoder has
 // no meaning to read): the line for a known motion, the out-of-domain warning with what the models know and
 // one-click suggestions, the English-only message, and that generating stays possible.
+import { readFileSync } from 'node:fs';
 import { expect, test, type Page } from '@playwright/test';
 
 async function waitForReady(page: Page) {
@@ -56,4 +57,33 @@ test('the prompt is read as a known motion, or said plainly to be outside what t
   await suggestion.click();
   await expect(prompt).toHaveValue(text);
   await expect(understood).toHaveAttribute('data-in-domain', 'true');
+});
+
+test('the style menu sets the style: the motion file records the pick and the caption the generator read', async ({ page }) => {
+  test.setTimeout(240_000);
+  await page.goto('/?models=bandai');
+  await waitForReady(page);
+  await page.getByLabel('Describe a motion').fill('a person walks backward');
+  const understood = page.getByTestId('understood');
+  await expect(understood).toContainText('Understood as: walking backward');
+  const menu = page.getByTestId('style-menu');
+  await expect(menu.locator('option')).toHaveCount(20);      // "from the prompt" and the bundle's 19 styles
+  await menu.selectOption('elderly');
+  await expect(understood).toContainText('in this style');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
+  await expect(done).toBeVisible();
+  expect(new URL(page.url()).searchParams.get('style')).toBe('elderly');
+  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
+  const motion = JSON.parse(readFileSync((await file.path())!, 'utf8'));
+  expect(motion.provenance.prompt).toBe('a person walks backward');
+  expect(motion.provenance.style.id).toBe('elderly');
+  expect(motion.provenance.style.conditioning).toMatch(/^A person .*backward.* like an old person\.$/);
+
+  // Back to "from the prompt": the next motion records no style.
+  await menu.selectOption('');
+  await page.getByRole('button', { name: 'Generate' }).click();
+  await expect.poll(() => new URL(page.url()).searchParams.has('style'), { timeout: 120_000 }).toBe(false);
+  await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible();
 });

@@ -293,7 +293,7 @@ describe('importers keep their contract on broken input (fast-check)', () => {
 
   it('the form kept in sessionStorage across a reload (web/app/settings.ts readDraft)', () => {
     const FORM: FormValues = { text: 'a person waves', generator: 'ar_conv2d', duration: 'seconds', seconds: 3, seed: 7,
-      temperature: 1, topK: 0, topP: 0.95, guidance: 3, steps: 10 };
+      temperature: 1, topK: 0, topP: 0.95, guidance: 3, steps: 10, style: 'tired' };
     const storage = (item: string | null) => ({ getItem: () => item, setItem: () => {} }) as unknown as Storage;
     fc.assert(fc.property(fc.oneof(brokenText(FORM), fc.constant(null)), (kept) => {
       const c = (counts['kept form'] ??= { inputs: 0, accepted: 0, refused: 0 });

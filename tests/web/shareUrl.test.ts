@@ -5,7 +5,7 @@ import type { FormValues } from '../../web/app/settings';
 
 const values: FormValues = {
   text: 'a person jumps & waves, then "bows" — 100%', generator: 'masked_joint2d', duration: 'seconds', seconds: 3.2,
-  seed: 4294967295, temperature: 0.85, topK: 7, topP: 0.95, guidance: 2.5, steps: 12,
+  seed: 4294967295, temperature: 0.85, topK: 7, topP: 0.95, guidance: 2.5, steps: 12, style: 'not-confident',
 };
 
 describe('share URL', () => {
@@ -25,6 +25,13 @@ describe('share URL', () => {
     expect(problems).toEqual([]);
     expect(back.duration).toBe('auto');
     expect(back.steps).toBeUndefined();
+  });
+
+  it('carries a style menu pick only when one is made, and names a malformed one', () => {
+    expect(new URL(formatShareUrl('http://x/', { ...values, style: '' }, true)).searchParams.has('style')).toBe(false);
+    const { values: v, problems } = parseShareUrl('?text=walk&style=<b>');
+    expect(v).toEqual({ text: 'walk' });
+    expect(problems).toEqual(['The link\'s style ("style") must be a style id such as "elderly", got "<b>"']);
   });
 
   it('gives nothing for a plain app URL', () => {

@@ -27,7 +27,7 @@ import { StatusLine, type Status } from './StatusLine';
 import { UnderstoodAs } from './UnderstoodAs';
 import { useEngine } from './useEngine';
 
-const INITIAL: FormValues = { text: '', generator: '', duration: 'auto', seconds: 4, seed: 42, ...samplingFields() };
+const INITIAL: FormValues = { text: '', generator: '', duration: 'auto', seconds: 4, seed: 42, style: '', ...samplingFields() };
 
 interface Generated {
   motion: Motion;
@@ -244,7 +244,8 @@ export function App() {
         onGenerate={generate}
       />
       <UnderstoodAs client={client} ready={bundle.state === 'ready'} text={values.text}
-        onPick={(text) => setValues((v) => ({ ...v, text }))} />
+        onPick={(text) => setValues((v) => ({ ...v, text }))}
+        style={values.style} onStyle={(style) => setValues((v) => ({ ...v, style }))} />
       <StatusLine
         status={status}
         onDismiss={() => setStatus({ kind: 'idle', message: manifest ? 'Ready.' : 'No model bundle loaded.' })}

@@ -17,9 +17,29 @@ export interface UnderstoodAsProps {
   text: string;
   /** A suggestion or example was picked: it becomes the prompt. */
   onPick: (text: string) => void;
+  /** The style menu's pick ('' = the style the prompt names). */
+  style: string;
+  onStyle: (style: string) => void;
 }
 
-export function UnderstoodAs({ client, ready, text, onPick }: UnderstoodAsProps) {
+/** The style menu: a picked style makes the generator read the understood content's style caption (engine/understanding.ts). */
+function StyleMenu({ u, style, onStyle }: { u: Understood; style: string; onStyle: (style: string) => void }) {
+  const fromPrompt = `from the prompt${u.styleLabel ? ` (${u.styleLabel})` : ''}`;
+  const unknown = style !== '' && !u.styles.some((s) => s.id === style);
+  return (
+    <label className="style-menu">
+      <span className="muted">Style: </span>
+      <select value={style} onChange={(e) => onStyle(e.target.value)} data-testid="style-menu">
+        <option value="">{fromPrompt}</option>
+        {unknown && <option value={style}>{style} (not in this bundle)</option>}
+        {u.styles.map((s) => <option key={s.id} value={s.id}>{s.label}</option>)}
+      </select>
+      {style !== '' && !unknown && <span className="muted"> — generates “{u.contentLabel}” in this style, from the caption the models were trained with</span>}
+    </label>
+  );
+}
+
+export function UnderstoodAs({ client, ready, text, onPick, style, onStyle }: UnderstoodAsProps) {
   const [read, setRead] = useState<{ text: string; understood: Understood | null } | null>(null);
   const prompt = text.trim();
 
@@ -62,6 +82,7 @@ export function UnderstoodAs({ client, ready, text, onPick }: UnderstoodAsProps)
       <div className="understood" data-testid="understood" data-in-domain="true" aria-live="polite">
         <span className="muted">Understood as: </span>{understoodLine(u)}
         {u.weak && <span className="muted"> — this motion had very few training clips, so results vary.</span>}
+        <div><StyleMenu u={u} style={style} onStyle={onStyle} /></div>
       </div>
     );
   }
@@ -75,6 +96,7 @@ export function UnderstoodAs({ client, ready, text, onPick }: UnderstoodAsProps)
       </p>
       <p className="muted">It knows: {u.known.join(', ')}.</p>
       <p><span className="muted">Try: </span>{pickButtons(u.suggestions)}</p>
+      <p><StyleMenu u={u} style={style} onStyle={onStyle} /></p>
     </div>
   );
 }

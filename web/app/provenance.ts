@@ -43,7 +43,8 @@ export function generationProvenance(request: GenerateRequest, result: GenerateR
   const { temperature = 1, topK = 0, topP = 1, guidance = 1, steps } = request;
   return {
     source: 'generated', created: new Date().toISOString(), app: APP_NAME, prompt: request.text,
-    generator: { id: spec.id, title: spec.title, kind: spec.kind }, seed: result.seed, duration: request.seconds,
+    generator: { id: spec.id, title: spec.title, kind: spec.kind }, seed: result.seed,
+    ...(result.style && { style: result.style }), duration: request.seconds,
     token_count: result.tokens.length / result.columns,
     sampling: { temperature, top_k: topK, top_p: topP, guidance_scale: guidance, ...(steps !== undefined && { steps }) },
     bundle: {

@@ -14,6 +14,8 @@ export interface FormValues {
   topP: number;
   guidance: number;
   steps: number;
+  /** A style menu style id; '' reads the style from the prompt. */
+  style: string;
 }
 
 /** The sampling fields of the form for a generator's manifest defaults (no defaults: the neutral settings). */
@@ -38,6 +40,7 @@ export function toRequest(v: FormValues, spec: GeneratorSpec): GenerateRequest {
     topP: v.topP,
     guidance: v.guidance,
     steps: spec.kind === 'masked' ? v.steps : undefined,
+    ...(v.style && { style: v.style }),
   };
 }
 
@@ -78,7 +81,8 @@ export function readDraft(storage: Storage | undefined = globalThis.sessionStora
   const numbers = NUMBER_FIELDS.map((k) => (v[k] === null ? Number.NaN : v[k]));
   if (numbers.some((n) => typeof n !== 'number')) return null;
   const [seconds, seed, temperature, topK, topP, guidance, steps] = numbers as number[];
-  return { text: v.text, generator: v.generator, duration: v.duration, seconds, seed, temperature, topK, topP, guidance, steps };
+  const style = typeof v.style === 'string' ? v.style : '';
+  return { text: v.text, generator: v.generator, duration: v.duration, seconds, seed, temperature, topK, topP, guidance, steps, style };
 }
 
 /** Whether this page load is a reload (or back/forward) of the same tab, where the kept form applies. */

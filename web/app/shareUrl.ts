@@ -6,7 +6,7 @@ import type { FormValues } from './settings';
 /** Query keys, short so links stay readable. */
 const KEYS = {
   text: 'text', generator: 'gen', duration: 'dur', seed: 'seed',
-  temperature: 'temp', topK: 'topk', topP: 'topp', guidance: 'cfg', steps: 'steps',
+  temperature: 'temp', topK: 'topk', topP: 'topp', guidance: 'cfg', steps: 'steps', style: 'style',
 } as const;
 
 export const MAX_SHARED_TEXT = 1000;
@@ -31,6 +31,7 @@ export function shareParams(v: FormValues, masked: boolean): URLSearchParams {
   p.set(KEYS.topP, String(v.topP));
   p.set(KEYS.guidance, String(v.guidance));
   if (masked) p.set(KEYS.steps, String(v.steps));
+  if (v.style) p.set(KEYS.style, v.style);
   return p;
 }
 
@@ -82,6 +83,12 @@ export function parseShareUrl(search: string): ParsedShare {
     if (duration === 'auto') values.duration = 'auto';
     else if (seconds !== null && seconds > 0) Object.assign(values, { duration: 'seconds', seconds });
     else problems.push(`The link's duration ("dur") must be "auto" or seconds > 0, got "${duration}"`);
+  }
+  const style = p.get(KEYS.style);
+  if (style !== null) {
+    // Whether the bundle knows it is the engine's to say (it names the styles it has) when the link generates.
+    if (/^[a-z][a-z-]{0,39}$/.test(style)) values.style = style;
+    else problems.push(`The link's style ("style") must be a style id such as "elderly", got "${style.slice(0, 40)}"`);
   }
   for (const { key, rule, want } of NUMERIC) {
     const raw = p.get(KEYS[key]);
