@@ -15,6 +15,13 @@ settings, at automatic duration (as the app runs them).
   measured on (a) the real test motions; (b) test clips whose first caption names their style (at most
   STYLE_CLIPS_PER_STYLE per style): the real motions, and each row's motion generated from that caption;
   (c) the free-text set's prompts that name a style.
+- Conditioning means (issue 18), per generator row: the paraphrase sets as typed against the same prompts
+  replaced by their nearest train caption (the retrieval baseline's caption, MiniLM sentence cosine): a
+  generator that gains little from captions it was trained on is limited by itself, not by the text side.
+- Style menu: the app's rule (motionscribe.understanding: a picked style makes the generator read the style
+  caption of the understood content, understood with the bundle's own text encoder as in the app) for (b)'s
+  clips prompted with their content's plain caption and their style picked, and for (c)'s prompts with
+  their labelled style picked.
 - Bones (motionscribe.eval.bones): broken frames per content of every motion generated above; the real test
   motions and their tokenizer round trips (the reconstruction rows) show what the check flags without any
   generator.
@@ -39,7 +46,7 @@ from .data import DEFAULT_DATA_DIR, load_split
 from .generation import text_features
 from .generation_rows import MissingInput, build_row, describe
 from .generators import with_duration
-from .paraphrase import ContentClassifier, ParaphraseSet, summarise
+from .paraphrase import ContentClassifier, ParaphraseSet, canonical_caption, summarise
 from .protocol import write_results
 from .style import StyleClassifier, accuracy, train_and_pick
 from .understanding import PARAPHRASE_SETS, names_style, style_words
@@ -62,11 +69,52 @@ def styled_test_clips(test, bank: dict) -> list:
     return chosen
 
 
+def conditioning_texts(sets: dict[str, ParaphraseSet], styled_prompts: list, styled_clips: list, bank: dict,
+                       text, data) -> tuple[dict[str, list[str]], dict]:
+    """Each set's prompts as their nearest train caption (the retrieval baseline's index), and the style menu's
+    conditioning texts (the app's rule, with the bundle's own text encoder)."""
+    from ..data.dataset import MotionDataset
+    from ..paths import MODELS_DIR
+    from .retrieval import retrieval_index
+    from .understanding import encoder
+
+    index = retrieval_index(MotionDataset(data, "train"), text)
+    nearest = {name: [index.captions[int(i)] for i in (text.sentence(p.texts) @ index.embeddings.T).argmax(1)]
+               for name, p in sets.items()}
+    bundle, encode = encoder(MODELS_DIR / "bandai")
+    understanding = bundle.understanding
+    plain = [canonical_caption(c.label.split("|")[0], bank) for c in styled_clips]
+    prompts = [p for p in styled_prompts if p is not None]
+    menu = {"clips": [understanding.conditioning(t, e, c.label.split("|")[1])
+                      for t, e, c in zip(plain, encode(plain), styled_clips)],
+            "prompts": [understanding.conditioning(p["text"], e, p["style"])
+                        for p, e in zip(prompts, encode([p["text"] for p in prompts]))],
+            "prompt_styles": [p["style"] for p in prompts]}
+    return nearest, menu
+
+
 def run_row(row, sets: dict[str, ParaphraseSet], styled_prompts: list[dict], styled_clips: list, classifier,
-            style_clf: StyleClassifier, bones: BoneCheck, evaluator) -> dict:
+            style_clf: StyleClassifier, bones: BoneCheck, evaluator, nearest: dict[str, list[str]] | None = None,
+            menu: dict | None = None) -> dict:
+    """`nearest`: per set, each prompt's nearest train caption (generator rows); `menu`: the style menu's
+    conditioning texts for the styled clips ("clips") and the styled free-text prompts ("prompts")."""
     out = {"paraphrase": {}, "bones": {}}
     styled_motions = []
     with with_duration(row.generate, "auto") as generate:
+        if nearest is not None:
+            out["paraphrase_nearest_caption"] = {}
+            for name, prompts in sets.items():
+                ranks = [classifier.motions(generate(nearest[name], None, np.random.default_rng([SEED, r])), prompts.labels)
+                         for r in range(REPEATS)]
+                out["paraphrase_nearest_caption"][name] = summarise(ranks, prompts.labels)
+        if menu is not None:
+            styles = [c.label.split("|")[1] for c in styled_clips]
+            made = generate(menu["clips"], None, np.random.default_rng([SEED, 98]))
+            x = StyleClassifier.describe_motions(style_clf.feature, made, evaluator)
+            out["style_menu_test_clips"] = accuracy(style_clf.predict(x), styles)
+            made = [m for r in range(REPEATS) for m in generate(menu["prompts"], None, np.random.default_rng([SEED, 97, r]))]
+            x = StyleClassifier.describe_motions(style_clf.feature, made, evaluator)
+            out["style_menu_free_text_prompts"] = accuracy(style_clf.predict(x), menu["prompt_styles"] * REPEATS)
         for name, prompts in sets.items():
             ranks, motions, labels, frames = [], [], [], []
             for r in range(REPEATS):
@@ -119,6 +167,7 @@ def main(argv: list[str] | None = None) -> None:
     bones = BoneCheck.from_motions([c.motion for c in train])
     text = text_features(args.data)
     batch_size = int(config.get("batch_size", 64))
+    nearest, menu = conditioning_texts(sets, styled_prompts, styled_clips, bank, text, args.data)
 
     rows = []
     for key, spec in config["rows"].items():
@@ -130,8 +179,10 @@ def main(argv: list[str] | None = None) -> None:
             raise SystemExit(f"{key}: missing {missing}") from None
         t0 = time.perf_counter()
         print(f"[free_text] {key}: {describe(row)}")
+        generator = spec["kind"] != "retrieval"
         entry = {"key": key, "name": spec.get("title", key), "description": describe(row),
-                 **run_row(row, sets, styled_prompts, styled_clips, classifier, style_clf, bones, evaluator),
+                 **run_row(row, sets, styled_prompts, styled_clips, classifier, style_clf, bones, evaluator,
+                           nearest if generator else None, menu if generator else None),
                  "seconds": time.perf_counter() - t0}
         print(f"[free_text] {key}: " + ", ".join(f"{n} top3 {v['top3']['mean']:.3f}" for n, v in entry["paraphrase"].items())
               + f", style (test captions) {entry['style_test_captions']['accuracy']:.3f} ({entry['seconds']:.0f} s)")
@@ -159,6 +210,10 @@ def main(argv: list[str] | None = None) -> None:
                   "styled_test_clips": {"count": len(styled_clips), "per_style_cap": STYLE_CLIPS_PER_STYLE,
                                         "real": accuracy(style_clf.predict(describe_real(styled_clips)), styles_of(styled_clips))},
                   "free_text_styled_prompts": sum(p is not None for p in styled_prompts)},
+        "conditioning": {"nearest_caption": "each prompt replaced by its nearest train caption (MiniLM sentence cosine, "
+                                            "the retrieval baseline's index)",
+                         "style_menu": "motionscribe.understanding's style caption of the understood content",
+                         "style_menu_clip_prompts": "A person <the clip's content phrase>. with the clip's style picked"},
         "bones": {**bones.describe(), "real_test_motions": bones.summary([c.motion for c in test],
                                                                          [c.label.split("|")[0] for c in test]),
                   "tokenizer_round_trips": round_trips},

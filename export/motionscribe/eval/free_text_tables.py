@@ -39,17 +39,37 @@ def content_table(doc: dict, name: str, weak: set[str]) -> list[str]:
     return lines
 
 
+def conditioning_table(doc: dict) -> list[str]:
+    """Top-3 as typed against the same prompts replaced by their nearest train caption, beside that caption's
+    recorded motion (the retrieval baseline)."""
+    rows = [r for r in doc["rows"] if "paraphrase_nearest_caption" in r]
+    retrieval = next((r for r in doc["rows"] if r["key"] == "retrieval"), None)
+    lines = ["| generator | " + " | ".join(f"{s}: as typed | {s}: nearest train caption" for s in SETS) + " |",
+             "|---|" + "---|---|" * len(SETS)]
+    for row in rows:
+        lines.append(f"| {row['name']} | " + " | ".join(
+            f"{mean_ci(row['paraphrase'][s]['top3'])} | {mean_ci(row['paraphrase_nearest_caption'][s]['top3'])}" for s in SETS) + " |")
+    if retrieval:
+        lines.append(f"| that caption's recorded motion ({retrieval['name']}) | " +
+                     " | ".join(f"– | {mean_ci(retrieval['paraphrase'][s]['top3'])}" for s in SETS) + " |")
+    return lines
+
+
 def style_table(doc: dict) -> list[str]:
     style = doc["style"]
     real, styled = style["real_test_motions"], style["styled_test_clips"]
-    lines = ["| motions | styled test captions: accuracy | balanced | free-text prompts naming a style: accuracy | balanced |",
-             "|---|---|---|---|---|",
+    lines = ["| motions | styled test captions: accuracy | balanced | style menu, plain content caption: accuracy | balanced "
+             "| free-text prompts naming a style: accuracy | balanced | style menu, same prompts: accuracy | balanced |",
+             "|---|---|---|---|---|---|---|---|---|",
              f"| real test motions (all {real['count']}: {real['accuracy']:.3f}, balanced {real['balanced_accuracy']:.3f}) | "
-             f"{styled['real']['accuracy']:.3f} | {styled['real']['balanced_accuracy']:.3f} | – | – |"]
+             f"{styled['real']['accuracy']:.3f} | {styled['real']['balanced_accuracy']:.3f} | – | – | – | – | – | – |"]
+
+    def cells(result: dict | None) -> str:
+        return f"{result['accuracy']:.3f} | {result['balanced_accuracy']:.3f}" if result else "– | –"
+
     for row in doc["rows"]:
-        t, f = row["style_test_captions"], row["style_free_text_prompts"]
-        lines.append(f"| {row['name']} | {t['accuracy']:.3f} | {t['balanced_accuracy']:.3f} | {f['accuracy']:.3f} | "
-                     f"{f['balanced_accuracy']:.3f} |")
+        lines.append(f"| {row['name']} | {cells(row['style_test_captions'])} | {cells(row.get('style_menu_test_clips'))} | "
+                     f"{cells(row['style_free_text_prompts'])} | {cells(row.get('style_menu_free_text_prompts'))} |")
     return lines
 
 
@@ -98,14 +118,24 @@ def markdown(doc: dict | str | Path) -> str:
     out += paraphrase_table(doc)
     for name in SETS:
         out += ["", f"Top-3 per content, {name} set:", ""] + content_table(doc, name, weak)
+    if any("paraphrase_nearest_caption" in r for r in doc["rows"]):
+        out += ["", "## Conditioning means: the prompt as typed, or its nearest train caption", "",
+                "The same prompts, each replaced by the train caption nearest to it (MiniLM sentence cosine, the "
+                "retrieval baseline's index) before the generator reads it, top-3 as above. The retrieval baseline "
+                "returns that caption's recorded motion. Where a generator gains little from a caption it was trained "
+                "on while the recorded motion scores far higher, what bounds free text is the generator, not the "
+                "text side.", ""] + conditioning_table(doc)
     out += ["", "## Style", "",
             f"Style classifier: logistic regression over `{clf['feature']}` features (L2 {clf['l2']}), trained on the "
             f"{clf['train_clips']} train motions' {len(clf['styles'])} style labels, picked on the validation split "
             "(balanced accuracy: " + ", ".join(f"{t['feature']} L2 {t['l2']}: {t['val_balanced_accuracy']:.3f}" for t in clf["tried_on_val"])
             + "). 'Styled test captions': test clips whose first caption names their style "
             f"({doc['style']['styled_test_clips']['count']} clips, at most {doc['style']['styled_test_clips']['per_style_cap']} per style), "
-            "the real motion against the motion each row makes from that caption. 'Free-text prompts': the "
-            f"{doc['style']['free_text_styled_prompts']} prompts of the free-text set that name a style, every repeat. "
+            "the real motion against the motion each row makes from that caption. 'Style menu, plain content "
+            "caption': the same clips prompted \"A person <content phrase>.\" with their style picked in the style menu "
+            "(the generator reads the style caption of the understood content, as the app does). 'Free-text prompts': the "
+            f"{doc['style']['free_text_styled_prompts']} prompts of the free-text set that name a style, every repeat; "
+            "'style menu, same prompts': those prompts with their labelled style picked. "
             f"Chance is {1 / len(clf['styles']):.3f}.", ""]
     out += style_table(doc)
     out += ["", "## Broken skeletons", "",
