@@ -41,11 +41,17 @@ describe('chooseGenerator', () => {
 });
 
 describe('buildRequest', () => {
-  const attrs = { prompt: 'a person bows', seed: 7, generator: 'masked', duration: 4 as const };
+  const attrs = { prompt: 'a person bows', seed: 7, generator: 'masked', duration: 4 as const, motionStyle: '' };
   it('fills what generate() leaves out from the attributes', () => {
     expect(buildRequest({}, attrs, gens)).toEqual({ text: 'a person bows', generator: 'masked_joint2d', seconds: 4, seed: 7 });
     expect(buildRequest({ prompt: 'a jump', seconds: 'auto', seed: 1, generator: 'ar', guidance: 2 }, attrs, gens))
       .toEqual({ text: 'a jump', generator: 'ar_conv2d', seconds: 'auto', seed: 1, guidance: 2 });
+  });
+
+  it('asks for the motion-style attribute\'s style, or generate()\'s, and for none when both are empty', () => {
+    expect(buildRequest({}, { ...attrs, motionStyle: 'elderly' }, gens).style).toBe('elderly');
+    expect(buildRequest({ style: 'tired' }, { ...attrs, motionStyle: 'elderly' }, gens).style).toBe('tired');
+    expect(buildRequest({ style: '' }, { ...attrs, motionStyle: 'elderly' }, gens)).not.toHaveProperty('style');
   });
 
   it('draws a whole-number seed when none is set', () => {

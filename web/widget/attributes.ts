@@ -20,6 +20,8 @@ export interface WidgetOptions {
   /** A generator id of the bundle, or a kind ("masked", "autoregressive" / "ar"); '' = the bundle's first. */
   generator: string;
   duration: Duration;
+  /** A style id of the bundle's style menu (the app's "Style"); '' = the style the prompt names. Not `style`: that is CSS's. */
+  motionStyle: string;
   autoplay: boolean;
   loop: boolean;
   controls: boolean;
@@ -41,6 +43,7 @@ const SPECS: { [K in keyof WidgetOptions]: Spec } = {
   seed: { kind: 'seed', fallback: null },
   generator: { kind: 'text', fallback: '' },
   duration: { kind: 'duration', fallback: 'auto' },
+  motionStyle: { kind: 'text', fallback: '' },
   autoplay: { kind: 'flag', fallback: false },
   loop: { kind: 'flag', fallback: false },
   controls: { kind: 'flag', fallback: false },

@@ -32,7 +32,7 @@ export interface WidgetErrorDetail { type: string; message: string }
 /** Where the widget's own files are: models/ and ort/ sit beside its folder (dist/widget/ -> dist/). */
 const SITE_ROOT = new URL('../', import.meta.url).href;
 /** Attributes whose change makes a new motion (when the element already has its engine and a prompt). */
-const REGENERATE_ON = new Set<keyof WidgetOptions>(['prompt', 'seed', 'generator', 'duration']);
+const REGENERATE_ON = new Set<keyof WidgetOptions>(['prompt', 'seed', 'generator', 'duration', 'motionStyle']);
 
 interface Shown {
   motion: Motion;

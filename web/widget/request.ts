@@ -11,6 +11,8 @@ export interface GenerateOptions extends SamplingSettings {
   seconds?: Duration;
   seed?: number | null;
   generator?: string;
+  /** A style id of the bundle's style menu; '' = the style the prompt names. */
+  style?: string;
 }
 
 const KIND_ALIASES: Record<string, GeneratorSpec['kind']> = { masked: 'masked', autoregressive: 'autoregressive', ar: 'autoregressive' };
@@ -29,12 +31,14 @@ export function chooseGenerator(generators: readonly GeneratorSpec[], wanted: st
 }
 
 export function buildRequest(
-  options: GenerateOptions, fallback: { prompt: string; seed: number | null; generator: string; duration: Duration },
+  options: GenerateOptions, fallback: { prompt: string; seed: number | null; generator: string; duration: Duration; motionStyle: string },
   generators: readonly GeneratorSpec[],
 ): GenerateRequest {
-  const { prompt, seconds, seed, generator, ...sampling } = options;
+  const { prompt, seconds, seed, generator, style, ...sampling } = options;
   const chosen = chooseGenerator(generators, generator ?? fallback.generator);
+  const motionStyle = style ?? fallback.motionStyle;
   return {
+    ...(motionStyle !== '' && { style: motionStyle }),
     ...sampling,
     text: prompt ?? fallback.prompt,
     generator: chosen.id,
