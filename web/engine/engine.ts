@@ -1,5 +1,5 @@
 // The engine: one model bundle, loaded from its manifest, turned into text -> COCO-18 motion.
-import type { GeneratorSpec, Manifest } from '../contracts/manifest';
+import { TOKENIZER_FILE_NAMES, type GeneratorSpec, type Manifest } from '../contracts/manifest';
 import { JOINT_NAMES, VALUES_PER_FRAME } from '../contracts/skeleton';
 import {
   GenerateRequestError, TextInputError, type ChainRequest, type GenerateProgress, type GenerateRequest, type GenerateResult,
@@ -13,8 +13,8 @@ import {
   AUTOREGRESSIVE_IO, AUTOREGRESSIVE_TEXT_IO, AutoregressiveGenerator, LENGTH_ESTIMATOR_IO, LengthEstimator, MASKED_IO, MaskedGenerator,
   type Generator, type StepTrace,
 } from './generators';
-import { fetchLoader, type Loader } from './loader';
-import { loadManifest } from './manifestLoader';
+import { fetchLoader, type FileCache, type Loader } from './loader';
+import { BundleReader, loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
 import { mulberry32, type Rng } from './sampling';
@@ -26,6 +26,10 @@ import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './t
 
 export interface EngineOptions {
   loader?: Loader;
+  /** Where checked bundle files are kept for the next visit (the worker's Cache Storage); unset, nothing is kept. */
+  cache?: FileCache | null;
+  /** The generator the first request will use, loaded with the bundle; unset or not in it, the bundle's first. */
+  generator?: string;
   runtime?: RuntimeOptions;
   onProgress?: (p: LoadProgress) => void;
 }
@@ -37,40 +41,67 @@ export class Engine {
   private readonly tokenizers = new Map<string, Promise<MotionTokenizer>>();
   /** The bundle's "Understood as" rule; null when its manifest names no understanding file. */
   private understanding: Understanding | null = null;
+  /** Set by load, which builds it beside the first generator. */
+  text!: TextEncoderModel;
 
   private constructor(
     readonly manifest: Manifest,
     readonly manifestLocation: string,
-    private readonly loader: Loader,
-    readonly text: TextEncoderModel,
+    private readonly files: BundleReader,
     private readonly onProgress: (p: LoadProgress) => void,
   ) {}
 
-  /** Loads and checks the manifest, the text encoder and the first generator (others load on first use). */
+  /**
+   * Loads the manifest, then, side by side, what the first generation needs and nothing more: the text encoder and
+   * its tokenizer files, the chosen generator with its graphs and its tokenizer's decoder, and the understanding
+   * file. Other generators, tokenizer encoders and other decoders load on first use. Each file is checked against
+   * the manifest as it is read (manifestLoader.ts).
+   */
   static async load(manifestLocation: string, options: EngineOptions = {}): Promise<Engine> {
     const loader = options.loader ?? fetchLoader();
+    const cache = options.cache ?? null;
     const onProgress = options.onProgress ?? (() => {});
     configureRuntime(options.runtime);
     onProgress({ stage: 'manifest', done: 0, total: 1 });
-    const manifest = await loadManifest(manifestLocation, loader);
+    const manifest = await loadManifest(manifestLocation, loader, cache);
     onProgress({ stage: 'manifest', done: 1, total: 1 });
-    const folder = loader.folderOf(manifestLocation);
-    const textBytes = await loader.read(loader.resolve(manifestLocation, manifest.text_encoder.onnx.file));
-    const text = await TextEncoderModel.create(manifest, folder, textBytes);
-    const engine = new Engine(manifest, manifestLocation, loader, text, onProgress);
-    engine.understanding = await loadUnderstanding(manifest, manifestLocation, loader);
+    const files = new BundleReader(manifest, manifestLocation, loader, cache);
+    const engine = new Engine(manifest, manifestLocation, files, onProgress);
+    const textModel = (async () => {
+      const spec = manifest.text_encoder;
+      const [bytes, tokenizerFiles] = await Promise.all([engine.readFile(spec.onnx.file), engine.readTokenizerFiles()]);
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles);
+      files.keep(spec.onnx.file, bytes);
+    })();
+    const understanding = loadUnderstanding(manifest, manifestLocation, files.asLoader()).then((u) => { engine.understanding = u; });
+    const chosen = manifest.generators.find((g) => g.id === options.generator) ?? manifest.generators.at(0);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
-    if (manifest.generators.length > 0) await engine.generator(manifest.generators[0].id);
-    else await engine.tokenizer(manifest.tokenizers[0].id);
+    const models = chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id);
+    await Promise.all([textModel, understanding, models]);
     return engine;
+  }
+
+  /** A bundle file's bytes, checked against the manifest, with load progress. */
+  private async readFile(file: string): Promise<Uint8Array> {
+    this.onProgress({ stage: 'file', file, done: 0, total: 1 });
+    const bytes = await this.files.read(file);
+    this.onProgress({ stage: 'file', file, done: 1, total: 1 });
+    return bytes;
+  }
+
+  /** The text tokenizer's files (text_encoder.tokenizer_dir) by name, for transformers.js. */
+  private async readTokenizerFiles(): Promise<Map<string, Uint8Array>> {
+    const dir = this.manifest.text_encoder.tokenizer_dir.replace(/\/+$/, '');
+    const names = [...TOKENIZER_FILE_NAMES];
+    const bytes = await Promise.all(names.map((name) => this.readFile(dir === '' || dir === '.' ? name : `${dir}/${name}`)));
+    return new Map(names.map((name, i) => [name, bytes[i]]));
   }
 
   private async session(file: { file: string } & Parameters<typeof createSession>[1], role: string,
     io: { inputs: readonly string[]; outputs: readonly string[] }): Promise<ort.InferenceSession> {
-    this.onProgress({ stage: 'file', file: file.file, done: 0, total: 1 });
-    const bytes = await this.loader.read(this.loader.resolve(this.manifestLocation, file.file));
+    const bytes = await this.readFile(file.file);
     const session = await createSession(bytes, file, role, io);
-    this.onProgress({ stage: 'file', file: file.file, done: 1, total: 1 });
+    this.files.keep(file.file, bytes);
     return session;
   }
 
@@ -105,7 +136,8 @@ export class Engine {
       const tokenizerSpec = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!;
       const role = `generator "${spec.id}"`;
       pending = (async (): Promise<Generator> => {
-        await this.tokenizer(spec.tokenizer);
+        // Its tokenizer's decoder and its own graphs side by side: each starts as soon as its bytes are in.
+        const decoder = this.tokenizer(spec.tokenizer);
         const lengthEstimator = spec.length_estimator
           ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO).then((s) => new LengthEstimator(s, spec.id))
           : Promise.resolve(null);
@@ -114,10 +146,11 @@ export class Engine {
             this.session(spec.onnx, role, AUTOREGRESSIVE_IO),
             this.session(spec.text_onnx!, `${role} text graph`, AUTOREGRESSIVE_TEXT_IO),
             lengthEstimator,
+            decoder,
           ]);
           return new AutoregressiveGenerator(spec, tokenizerSpec, step, text, lengths);
         }
-        const [session, lengths] = await Promise.all([this.session(spec.onnx, role, MASKED_IO), lengthEstimator]);
+        const [session, lengths] = await Promise.all([this.session(spec.onnx, role, MASKED_IO), lengthEstimator, decoder]);
         return new MaskedGenerator(spec, tokenizerSpec, session, lengths);
       })();
       this.generators.set(spec.id, pending);

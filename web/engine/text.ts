@@ -23,12 +23,33 @@ export function fetchOnOrigin(origin: string): typeof fetch {
   return (input, init) => fetch(typeof input === 'string' && input.startsWith('/') ? new URL(input, origin) : input, init);
 }
 
-/** Loads `tokenizerDir` (relative to the bundle folder) with transformers.js, never reaching a remote host. */
-export async function loadTextTokenizer(bundleFolder: string, tokenizerDir: string): Promise<PreTrainedTokenizer> {
+/**
+ * A fetch that answers requests for the URLs in `files` with their bytes (already read and checked by the engine,
+ * so transformers.js does not fetch them a second time) and sends any other request to `fallback`.
+ */
+export function servingFiles(files: ReadonlyMap<string, Uint8Array>, origin: string, fallback: typeof fetch): typeof fetch {
+  return (input, init) => {
+    const url = typeof input === 'string' ? new URL(input, origin).href : input instanceof URL ? input.href : null;
+    const bytes = url === null ? undefined : files.get(url);
+    if (bytes === undefined) return fallback(input, init);
+    return Promise.resolve(new Response(bytes as Uint8Array<ArrayBuffer>, { headers: { 'content-type': 'application/json', 'content-length': String(bytes.length) } }));
+  };
+}
+
+/**
+ * Loads `tokenizerDir` (relative to the bundle folder) with transformers.js, never reaching a remote host.
+ * `files`: the folder's files by name, already read; on the web transformers.js gets them from here.
+ */
+export async function loadTextTokenizer(bundleFolder: string, tokenizerDir: string, files?: ReadonlyMap<string, Uint8Array>): Promise<PreTrainedTokenizer> {
   env.allowRemoteModels = false;
   env.allowLocalModels = true;
   env.localModelPath = localModelPath(bundleFolder);
-  if (/^https?:/.test(bundleFolder)) env.fetch = fetchOnOrigin(new URL(bundleFolder).origin);
+  if (/^https?:/.test(bundleFolder)) {
+    const origin = new URL(bundleFolder).origin;
+    const folder = new URL(`${tokenizerDir.replace(/\/+$/, '')}/`, bundleFolder);
+    const byUrl = new Map([...(files ?? [])].map(([name, bytes]) => [new URL(name, folder).href, bytes]));
+    env.fetch = servingFiles(byUrl, origin, fetchOnOrigin(origin));
+  }
   env.useBrowserCache = false;
   env.useFSCache = false;
   env.useWasmCache = false;
@@ -94,11 +115,13 @@ export class TextEncoderModel {
     readonly hidden: number,
   ) {}
 
-  static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array): Promise<TextEncoderModel> {
+  /** `tokenizerFiles`: the tokenizer folder's files by name, already read (loadTextTokenizer). */
+  static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array,
+    tokenizerFiles?: ReadonlyMap<string, Uint8Array>): Promise<TextEncoderModel> {
     const spec = manifest.text_encoder;
     const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
-      loadTextTokenizer(folder.root, folder.name),
+      loadTextTokenizer(folder.root, folder.name, tokenizerFiles),
       createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);

@@ -55,7 +55,7 @@ export class EngineClient {
   private readonly createWorker: () => Worker;
   private readonly stallMs: number;
   /** The last load that succeeded: replayed into a restarted worker, so the next request finds its bundle. */
-  private loaded: { manifestUrl: string; threads?: number; wasmPaths?: string } | null = null;
+  private loaded: { manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string } | null = null;
   private reloadId: number | null = null;
 
   constructor(options: EngineClientOptions = {}) {
@@ -123,12 +123,14 @@ export class EngineClient {
   /**
    * `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default.
    * `wasmPaths`: where ORT's WASM files are (protocol.ts); unset, the app's own.
+   * `generator`: the one the first request will use, loaded with the bundle; unset, the bundle's first.
    */
-  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number, wasmPaths?: string): Promise<{ manifest: Manifest; threads: number }> {
+  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number, wasmPaths?: string,
+    generator?: string): Promise<{ manifest: Manifest; threads: number }> {
     if (typeof WebAssembly !== 'object') throw new EngineError({ kind: 'runtime', message: NO_WASM_MESSAGE });
-    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads, wasmPaths }, onProgress as Pending['onProgress']);
+    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads, wasmPaths, generator }, onProgress as Pending['onProgress']);
     if (msg.type !== 'loaded') throw new Error(`Unexpected reply ${msg.type}`);
-    this.loaded = { manifestUrl, threads, wasmPaths };
+    this.loaded = { manifestUrl, threads, wasmPaths, generator };
     return { manifest: msg.manifest, threads: msg.threads };
   }
 

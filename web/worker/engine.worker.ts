@@ -3,7 +3,7 @@
 import { ManifestError } from '../contracts/manifest';
 import { GenerateRequestError, TextInputError } from '../engine/api';
 import { Engine } from '../engine/engine';
-import { LoadError } from '../engine/loader';
+import { cacheStorageFileCache, LoadError } from '../engine/loader';
 import { ModelLoadError, maxThreadCount } from '../engine/session';
 import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
@@ -32,7 +32,11 @@ async function handle(msg: WorkerRequest): Promise<void> {
   if (msg.type === 'load') {
     const most = maxThreadCount();
     const threads = Math.min(msg.threads ?? most, most);
-    const loaded = await Engine.load(msg.manifestUrl, { runtime: { wasmPaths: msg.wasmPaths ?? wasmPaths, numThreads: threads }, onProgress: progress });
+    // Bundle files are kept for the next visit on the bundle's own site only, not in the storage of a page embedding the widget.
+    const cache = new URL(msg.manifestUrl).origin === self.location.origin ? cacheStorageFileCache() : null;
+    const loaded = await Engine.load(msg.manifestUrl, {
+      runtime: { wasmPaths: msg.wasmPaths ?? wasmPaths, numThreads: threads }, onProgress: progress, cache, generator: msg.generator,
+    });
     engine = loaded;
     post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
     return;

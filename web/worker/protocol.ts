@@ -7,8 +7,9 @@ import type {
 
 export type WorkerRequest =
   // wasmPaths: absolute URL of the folder holding ORT's WASM files; unset, <base>ort/ on the page's origin
-  // (the widget sets it: its worker runs from a blob: URL on someone else's page).
-  | { type: 'load'; id: number; manifestUrl: string; threads?: number; wasmPaths?: string }
+  // (the widget sets it: its worker runs from a blob: URL on someone else's page). generator: the one the first
+  // request will use, loaded with the bundle (unset: the bundle's first).
+  | { type: 'load'; id: number; manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string }
   | { type: 'generate'; id: number; request: GenerateRequest }
   /** Answered with `generated`, its result carrying the composition. */
   | { type: 'chain'; id: number; request: ChainRequest }
