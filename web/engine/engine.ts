@@ -67,16 +67,17 @@ export class Engine {
     onProgress({ stage: 'manifest', done: 1, total: 1 });
     const files = new BundleReader(manifest, manifestLocation, loader, cache);
     const engine = new Engine(manifest, manifestLocation, files, onProgress);
-    const textModel = (async () => {
-      const spec = manifest.text_encoder;
-      const [bytes, tokenizerFiles] = await Promise.all([engine.readFile(spec.onnx.file), engine.readTokenizerFiles()]);
-      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles);
-      files.keep(spec.onnx.file, bytes);
-    })();
-    const understanding = loadUnderstanding(manifest, manifestLocation, files.asLoader()).then((u) => { engine.understanding = u; });
+    // Asked for smallest first (the largest, the text encoder, last), as reads from the cache are served in turn.
     const chosen = manifest.generators.find((g) => g.id === options.generator) ?? manifest.generators.at(0);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
     const models = chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id);
+    const understanding = loadUnderstanding(manifest, manifestLocation, files.asLoader()).then((u) => { engine.understanding = u; });
+    const textModel = (async () => {
+      const spec = manifest.text_encoder;
+      const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles);
+      files.keep(spec.onnx.file, bytes);
+    })();
     await Promise.all([textModel, understanding, models]);
     return engine;
   }
@@ -136,11 +137,12 @@ export class Engine {
       const tokenizerSpec = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!;
       const role = `generator "${spec.id}"`;
       pending = (async (): Promise<Generator> => {
-        // Its tokenizer's decoder and its own graphs side by side: each starts as soon as its bytes are in.
-        const decoder = this.tokenizer(spec.tokenizer);
+        // Its graphs and its tokenizer's decoder side by side, each session made as soon as its bytes are in; the
+        // small length estimator asked for first, so the runtime starts (on the first session) before the big reads end.
         const lengthEstimator = spec.length_estimator
           ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO).then((s) => new LengthEstimator(s, spec.id))
           : Promise.resolve(null);
+        const decoder = this.tokenizer(spec.tokenizer);
         if (spec.kind === 'autoregressive') {
           const [step, text, lengths] = await Promise.all([
             this.session(spec.onnx, role, AUTOREGRESSIVE_IO),
