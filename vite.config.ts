@@ -4,6 +4,7 @@ import { createRequire } from 'node:module';
 import path from 'node:path';
 import { defaultClientConditions, defineConfig, type Plugin } from 'vite';
 import react from '@vitejs/plugin-react';
+import { VitePWA } from 'vite-plugin-pwa';
 import { contentSecurityPolicy } from './scripts/lib/csp.mjs';
 import { precompiledAjv } from './scripts/lib/precompiled-ajv.mjs';
 
@@ -51,9 +52,36 @@ function ortWasm(): Plugin {
   };
 }
 
+// The service worker (workbox, generated at build time): the app shell (HTML, JS, CSS, ORT's WASM, the bundle and
+// clip lists) precached by content revision, so a second visit starts without the network and works offline.
+// Bundle files are not its: the engine keeps each one it checked against the manifest's sha256 in Cache Storage
+// (web/engine/loader.ts), so a first visit caches only what it used. It is registered once the bundle is ready
+// (web/app/serviceWorker.ts), not during the first visit's model downloads, and answers navigations to the app
+// itself only (embed.html and the widget demo are their own pages). Everything it fetches and serves is
+// same-origin, with the headers the server sent (COOP/COEP, the CSP), so the page stays cross-origin isolated.
+function serviceWorker(): Plugin[] {
+  return VitePWA({
+    injectRegister: false,
+    registerType: 'autoUpdate',
+    manifest: false,
+    workbox: {
+      // With the bundle list and the clip list (small, part of the build), not the bundles' own folders.
+      globPatterns: ['**/*.{html,js,css,svg,mjs,wasm}', 'models/index.json', 'data/*.json'],
+      globIgnores: ['models/*/**/*', 'widget/**', 'widget-demo*', 'embed.html'],
+      maximumFileSizeToCacheInBytes: 32 * 1024 * 1024,
+      navigateFallback: 'index.html',
+      // Workbox matches path and query: the app's links carry their settings in the query (shareUrl.ts).
+      navigateFallbackAllowlist: [/^\/(index\.html)?(\?.*)?$/],
+      clientsClaim: true,
+      skipWaiting: true,
+      cleanupOutdatedCaches: true,
+    },
+  });
+}
+
 export default defineConfig({
   // Ajv's validators compiled at build time: the policy has no 'unsafe-eval' (scripts/lib/precompiled-ajv.mjs).
-  plugins: [react(), ortWasm(), cspMeta(), precompiledAjv()],
+  plugins: [react(), ortWasm(), cspMeta(), precompiledAjv(), serviceWorker()],
   // ORT's "extern wasm" builds load ort-wasm-simd-threaded.{mjs,wasm} from wasmPaths at run time instead of
   // embedding `new URL('*.wasm', import.meta.url)`, which would make Vite emit extra 14-27 MB copies.
   resolve: { conditions: ['onnxruntime-web-use-extern-wasm', ...defaultClientConditions] },

@@ -3,6 +3,8 @@ import { useEffect, useRef, useState } from 'react';
 import type { Manifest } from '../contracts/manifest';
 import { EngineClient } from '../worker/client';
 import { resolveBundle } from './bundles';
+import { registerServiceWorker } from './serviceWorker';
+import { parseShareUrl } from './shareUrl';
 import { requestedThreads } from './threads';
 import { describeError } from './errors';
 
@@ -26,10 +28,12 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
         const threads = requestedThreads(search);
         const entry = await resolveBundle(search);
         setBundle({ state: 'loading', message: `Loading ${entry.title}…` });
+        // A link's generator loads with the bundle, so its first motion waits for no other.
         const loaded = await engine.load(entry.manifestUrl, (p) => {
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
-        }, threads);
+        }, threads, undefined, parseShareUrl(search).values.generator);
         setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads });
+        registerServiceWorker();
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });
       }
