@@ -70,6 +70,9 @@ def test_tables_render_and_the_app_examples_are_the_results_picks():
     for row in doc["rows"]:
         assert row["name"] in text
     assert "## Broken skeletons" in text and "(weak)" in text
+    generators = [r for r in doc["rows"] if r["key"] != "retrieval"]
+    assert generators and all("paraphrase_nearest_caption" in r and "style_menu_test_clips" in r for r in generators)
+    assert "## Conditioning means" in text and "that caption's recorded motion" in text and "style menu, same prompts" in text
     picks = free_text_tables.example_prompts(doc)
     committed = json.loads((REPO / "web" / "app" / "examplePrompts.json").read_text())
     assert committed["prompts"] == picks["prompts"], "rerun python -m motionscribe.eval.free_text_tables"

@@ -43,7 +43,7 @@ def conditioning_table(doc: dict) -> list[str]:
     """Top-3 as typed against the same prompts replaced by their nearest train caption, beside that caption's
     recorded motion (the retrieval baseline)."""
     rows = [r for r in doc["rows"] if "paraphrase_nearest_caption" in r]
-    retrieval = next((r for r in doc["rows"] if r["key"] == "retrieval"), None)
+    retrieval = next((r for r in doc["rows"] if "paraphrase_nearest_caption" not in r), None)   # the one non-generator row
     lines = ["| generator | " + " | ".join(f"{s}: as typed | {s}: nearest train caption" for s in SETS) + " |",
              "|---|" + "---|---|" * len(SETS)]
     for row in rows:
