@@ -55,7 +55,7 @@ function ortWasm(): Plugin {
 // The service worker (workbox, generated at build time): the app shell (HTML, JS, CSS, ORT's WASM, the bundle and
 // clip lists) precached by content revision, so a second visit starts without the network and works offline.
 // Bundle files are not its: the engine keeps each one it checked against the manifest's sha256 in Cache Storage
-// (web/engine/loader.ts), so a first visit caches only what it used. It is registered once the bundle is ready
+// (web/engine/loader.ts), so a first visit caches only what it used. It is registered after the first motion
 // (web/app/serviceWorker.ts), not during the first visit's model downloads, and answers navigations to the app
 // itself only (embed.html and the widget demo are their own pages). Everything it fetches and serves is
 // same-origin, with the headers the server sent (COOP/COEP, the CSP), so the page stays cross-origin isolated.

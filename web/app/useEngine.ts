@@ -21,7 +21,8 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
   useEffect(() => {
     if (started.current) return; // React's dev double-invoke must not start two workers
     started.current = true;
-    const engine = new EngineClient();
+    // The service worker registers after the first motion, so its precaching takes nothing from a first visit's downloads.
+    const engine = new EngineClient({ onGenerated: registerServiceWorker });
     setClient(engine);
     (async () => {
       try {
@@ -33,7 +34,6 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
         }, threads, undefined, parseShareUrl(search).values.generator);
         setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads });
-        registerServiceWorker();
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });
       }

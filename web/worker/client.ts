@@ -39,6 +39,8 @@ export interface EngineClientOptions {
   createWorker?: () => Worker;
   /** A generate or reconstruct request with no message (progress or reply) for this long counts as a crash. */
   stallMs?: number;
+  /** Called after each motion the worker delivers (the app keeps its shell for offline use after the first). */
+  onGenerated?: () => void;
 }
 
 const newEngineWorker = () => new Worker(new URL('./engine.worker.ts', import.meta.url), { type: 'module', name: 'motionscribe-engine' });
@@ -54,6 +56,7 @@ export class EngineClient {
   private nextId = 1;
   private readonly createWorker: () => Worker;
   private readonly stallMs: number;
+  private readonly onGenerated: () => void;
   /** The last load that succeeded: replayed into a restarted worker, so the next request finds its bundle. */
   private loaded: { manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string } | null = null;
   private reloadId: number | null = null;
@@ -61,6 +64,7 @@ export class EngineClient {
   constructor(options: EngineClientOptions = {}) {
     this.createWorker = options.createWorker ?? newEngineWorker;
     this.stallMs = options.stallMs ?? DEFAULT_STALL_MS;
+    this.onGenerated = options.onGenerated ?? (() => {});
     this.worker = this.startWorker();
   }
 
@@ -109,6 +113,7 @@ export class EngineClient {
     this.pending.delete(msg.id);
     if (msg.type === 'error') p.reject(new EngineError(msg.error));
     else p.resolve(msg);
+    if (msg.type === 'generated') this.onGenerated();
   }
 
   private send(request: WorkerRequest, onProgress?: Pending['onProgress']): Promise<WorkerResponse> {
