@@ -74,6 +74,16 @@ class Bundle:
         if style not in self.understanding.style_ids:
             raise RequestError(f"Unknown style {style!r}; this bundle knows: {', '.join(self.understanding.style_ids)}")
 
+    def condition(self, text: str, style: str | None, encoded: Text | None = None) -> tuple[str, Text]:
+        """What the generator reads for `text` and its encoding: the prompt itself, or with a style-menu `style`
+        (checked by check_style) the style caption of the content it is understood as. `encoded`: the
+        prompt's encoding when already made."""
+        encoded = self.encode_text(text) if encoded is None else encoded
+        if style is None:
+            return text, encoded
+        caption = self.understanding.conditioning(text, encoded.sentence[0], style)
+        return caption, self.encode_text(caption)
+
     def understand(self, text: str, sentence: np.ndarray | None = None) -> UnderstoodAs | None:
         """How `text` is understood (nearest known content and style, in or out of domain); None without an
         understanding file. `sentence` is the prompt's embedding when already encoded."""
@@ -164,7 +174,7 @@ class Bundle:
         return motion[0]
 
     def chain(self, prompt, *, generator: str | None = None, seconds: float | str = "auto", seed: int = 0,
-              joint_compositing: bool | None = None, **sampling_overrides):
+              joint_compositing: bool | None = None, style: str | None = None, **sampling_overrides):
         """Chained and composed generation (contracts/README.md, "Editing, chaining and composing"): `prompt` is
         a text split by the chain rule ("walk forward, then wave with the right hand, then bow"), or a list of
         segment texts or motionscribe.editing_bundle.Segment; each segment's "while" splits it into a base and a
@@ -175,8 +185,9 @@ class Bundle:
         A composed segment's motion is joint-composited (contracts/README.md, "Joint compositing"): the joints
         outside its parts as the base made them, its parts re-attached to them; joint_compositing=False (the
         contract's default when None) gives the whole map's decode instead, which a composite keeps as
-        `decoded`. Returns an editing_bundle.ChainedMotion; bad requests raise RequestError as generate's do, plus
-        too many segments and unknown body parts."""
+        `decoded`. `style` (the style menu, as in generate): every segment's and part's prompt is read as the
+        style caption of its understood content. Returns an editing_bundle.ChainedMotion; bad requests raise
+        RequestError as generate's do, plus too many segments and unknown body parts."""
         from . import editing_bundle
 
         masked = [g["id"] for g in self.manifest["generators"] if g["kind"] == "masked"]
@@ -184,8 +195,10 @@ class Bundle:
         settings = SamplerSettings.from_defaults(gen["defaults"], **sampling_overrides)
         check_sampling(settings)
         seed = check_seed(seed)
+        if style is not None:
+            self.check_style(style)
         return editing_bundle.generate_chain(self, editing_bundle.segments_of(prompt, seconds), gen, settings, seed,
-                                             joint_compositing=joint_compositing)
+                                             joint_compositing=joint_compositing, style=style)
 
     def edit(self, motion: GeneratedMotion, prompt: str, *, steps: tuple[int, int] | None = None,
              parts: Sequence[str] = (), seed: int = 0, joint_compositing: bool | None = None, **sampling_overrides):
@@ -258,9 +271,7 @@ class Bundle:
         understood = self.understand(text, encoded.sentence)
         if understood is not None and not understood.in_domain:
             warnings.warn(understood.message(self.understanding.known), OutOfDomainWarning, stacklevel=2)
-        conditioning = text if style is None else self.understanding.conditioning(text, encoded.sentence[0], style)
-        if conditioning != text:
-            encoded = self.encode_text(conditioning)
+        conditioning, encoded = self.condition(text, style, encoded)
         codes = self.tokens(gen, encoded, settings, seed, token_count, prefix=prefix)
         made = provenance.generation_provenance(self.manifest, gen, prompt=text, seed=seed, duration=asked,
                                                 token_count=len(codes), settings=settings, prefix=prefix,

@@ -144,12 +144,14 @@ def base_map(chained: np.ndarray, results: Sequence[SegmentResult], seams: Seque
 
 
 def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, seed: int,
-                   contract: EditingContract = EDITING, joint_compositing: bool | None = None):
+                   contract: EditingContract = EDITING, joint_compositing: bool | None = None,
+                   style: str | None = None):
     """The contract's chain through `bundle` (motionscribe.api.Bundle): every segment (its base, then its part
     inpainted), then the seams in order, then one decode of the whole map; with a composed segment and
     joint_compositing (the contract's default when None), the frames are the joint composite of that decode
     over the base map's (composite_parts). Returns a ChainedMotion. The request (prompts, durations, parts,
-    generator kind) is checked before a generator runs."""
+    generator kind) is checked before a generator runs. `style`: every prompt is read as its style caption
+    (Bundle.condition)."""
     if gen["kind"] != "masked" and (len(segments) > 1 or any(s.part is not None for s in segments)):
         raise RequestError(f"Chaining and composing need a masked generator; {gen['id']} is {gen['kind']} "
                            f"(continue an autoregressive motion with a prefix instead)")
@@ -170,7 +172,7 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
     for segment, *_ in plans:
         for prompt in (segment.base, segment.part):
             if prompt is not None and prompt not in texts:
-                texts[prompt] = bundle.encode_text(prompt)
+                texts[prompt] = bundle.condition(prompt, style)[1]
 
     made = []
     base_seeds, part_seeds = segment_seeds(seed, len(plans))
@@ -215,5 +217,5 @@ def generate_chain(bundle, segments: Sequence[Segment], gen: dict, settings, see
         frames=frames, tokens=chained, fps=float(bundle.manifest["motion"]["fps"]),
         generator=gen["id"], seed=seed, settings=settings, clamped_from=clamped[0] if clamped else None,
         segments=results, seams=plan.seams, decoded=whole)
-    motion.provenance = chain_provenance(bundle.manifest, gen, motion, tok["downsample"])
+    motion.provenance = chain_provenance(bundle.manifest, gen, motion, tok["downsample"], style)
     return motion

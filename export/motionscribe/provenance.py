@@ -38,7 +38,7 @@ def generation_provenance(manifest: dict, gen: dict, *, prompt: str, seed: int, 
            "duration": _duration(duration), "token_count": int(token_count),
            "sampling": _sampling(settings, gen["kind"]), "bundle": bundle}
     if style is not None:
-        out["style"] = {"id": style, "conditioning": conditioning}
+        out["style"] = {"id": style, **({"conditioning": conditioning} if conditioning is not None else {})}
     if len(prefix):
         out["edits"] = [{"kind": "resample_from", "start_step": len(prefix), "token_count": int(token_count),
                          "prompt": prompt, "seed": int(seed)}]
@@ -50,14 +50,14 @@ def chain_prompt(segments) -> str:
     return ", then ".join(s.text for s in segments)
 
 
-def chain_provenance(manifest: dict, gen: dict, motion, downsample: int) -> dict:
+def chain_provenance(manifest: dict, gen: dict, motion, downsample: int, style: str | None = None) -> dict:
     """A chained or composed generation (an editing_bundle.ChainedMotion): the plain fields (duration: the segments'
     seconds summed when every one is fixed, else "auto") plus each segment and seam in frames."""
     segments = [r.segment for r in motion.segments]
     fixed = all(s.seconds != "auto" for s in segments)
     duration = sum(float(s.seconds) for s in segments) if fixed else "auto"
     out = generation_provenance(manifest, gen, prompt=chain_prompt(segments), seed=motion.seed, duration=duration,
-                                token_count=len(motion.tokens), settings=motion.settings)
+                                token_count=len(motion.tokens), settings=motion.settings, style=style)
     rows = []
     for r in motion.segments:
         row = {"prompt": r.segment.base, "duration": _duration(r.segment.seconds), "seed": r.seed,

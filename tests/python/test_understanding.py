@@ -219,3 +219,15 @@ def test_the_style_menu_in_the_python_api():
     assert np.array_equal(styled.tokens, direct.tokens) and not np.array_equal(styled.tokens, plain.tokens)
     with pytest.raises(RequestError, match="Unknown style 'sleepy'; this bundle knows: .*elderly"):
         bundle.generate("a person walks backward", generator="ar_conv2d", seconds=1, style="sleepy")
+
+
+def test_a_chain_with_a_picked_style_reads_each_segment_as_its_style_caption():
+    from motionscribe.api import Bundle
+
+    bundle = Bundle(BANDAI)
+    styled = bundle.chain("walk forward, then bow", seconds=1, seed=3, style="tired")
+    captions = [bundle.understanding.style_caption(bundle.understand(t).content, "tired") for t in ("walk forward", "bow")]
+    direct = bundle.chain(captions, seconds=1, seed=3)
+    assert np.array_equal(styled.tokens, direct.tokens)
+    assert styled.provenance["style"] == {"id": "tired"} and "style" not in direct.provenance
+    assert [s["prompt"] for s in styled.provenance["chain"]["segments"]] == ["walk forward", "bow"]

@@ -125,6 +125,19 @@ describe('the engine', () => {
       .rejects.toThrow(/Unknown style "sleepy"/);
   });
 
+  it('reads every segment of a chain with a picked style as its style caption', async () => {
+    const engine = await load(bundleWithUnderstanding());
+    const caption = async (text: string) => understanding.styleCaption((await engine.understand(text))!.content, 'tired');
+    const segments = [{ text: 'walk forward', seconds: 1 }, { text: 'bow', seconds: 1 }];
+    const generator = 'masked_joint2d';
+    const styled = await engine.chain({ segments, generator, seed: 3, style: 'tired' });
+    const direct = await engine.chain({ segments: [{ text: await caption('walk forward'), seconds: 1 }, { text: await caption('bow'), seconds: 1 }], generator, seed: 3 });
+    expect(Array.from(styled.tokens)).toEqual(Array.from(direct.tokens));
+    expect(styled.style).toEqual({ id: 'tired' });
+    expect(styled.composition!.segments.map((s) => s.text)).toEqual(['walk forward', 'bow']);
+    await expect(engine.chain({ segments, generator, seed: 3, style: 'sleepy' })).rejects.toThrow(/Unknown style "sleepy"/);
+  });
+
   it('says nothing for a bundle without an understanding file', async () => {
     const engine = await load(path.join(FIXTURES, 'manifest.json'));
     expect(await engine.understand('a person walks forward')).toBeNull();

@@ -45,6 +45,8 @@ export interface ChainRequest extends SamplingSettings {
   seed: number;
   /** Joint compositing of a composition (contracts/README.md, "Joint compositing"); contracts/editing.json's default when absent. */
   jointCompositing?: boolean;
+  /** A style-menu style: every segment's and part's prompt is read as its style caption. */
+  style?: string;
 }
 
 /** Where a chain segment landed in the token map and the frames: steps [startStep, endStep), frames likewise. */
@@ -82,8 +84,8 @@ export interface GenerateResult {
   decoded?: Float32Array;
   /** How the prompt was understood; absent for a bundle without an understanding file, and for chains. */
   understood?: Understood;
-  /** With a style-menu style: the style id and the text the generator read instead of the prompt. */
-  style?: { id: string; conditioning: string };
+  /** With a style-menu style: the style id and, for a single prompt, the text the generator read instead of it. */
+  style?: { id: string; conditioning?: string };
 }
 
 /** How a prompt was understood (engine/understanding.ts; the Python side is motionscribe.understanding). */

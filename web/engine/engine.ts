@@ -20,7 +20,7 @@ import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstru
 import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
-import { TextEncoderModel, type TextCondition } from './text';
+import { TextEncoderModel, type TextCondition, type TokenizedText } from './text';
 import { loadUnderstanding, type Understanding } from './understanding';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
 
@@ -229,6 +229,25 @@ export class Engine {
   }
 
   /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams. */
+  /** A style-menu style must be one of the bundle's (checked before any model runs). */
+  private checkStyle(style: string | undefined): void {
+    if (style === undefined) return;
+    if (!this.understanding) throw new GenerateRequestError('This bundle has no understanding file, so it offers no style menu');
+    if (!this.understanding.styles.some((st) => st.id === style)) {
+      throw new GenerateRequestError(`Unknown style "${style}"; this bundle knows: ${this.understanding.styles.map((st) => st.id).join(', ')}`);
+    }
+  }
+
+  /**
+   * What the generator reads for a prompt (`tokens`: its tokenization): the prompt's own encoding, or with a
+   * style-menu style its style caption's (engine/understanding.ts; Python: Bundle.condition).
+   */
+  private async condition(text: string, tokens: TokenizedText, style: string | undefined) {
+    const prompt = await this.text.encodeTokens(tokens);
+    const conditioning = style === undefined ? text : this.understanding!.conditioning(text, prompt.sentenceEmbedding, style);
+    return { prompt, conditioning, text: conditioning === text ? prompt : await this.text.encodeTokens(this.text.tokenize(conditioning)) };
+  }
+
   async chain(req: ChainRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
     const start = now();
     const spec = this.generatorSpec(req.generator);
@@ -251,6 +270,7 @@ export class Engine {
     if (n < 1) throw new GenerateRequestError('A chain needs at least one segment');
     if (n > CHAIN.max_segments) throw new GenerateRequestError(`A chain has at most ${CHAIN.max_segments} segments; this one has ${n}`);
     const opts = checkSampling(resolveSampling(spec.defaults, req));
+    this.checkStyle(req.style);
     const timing = tokenTiming(this.manifest, spec);
     const tokenizerSpec = this.manifest.tokenizers.find((t) => t.id === spec.tokenizer)!;
     const C = tokenizerSpec.columns;
@@ -290,9 +310,9 @@ export class Engine {
     onProgress({ stage: 'text', done: 0, total: n });
     const planned: PlannedSegment[] = [];
     for (const [i, c] of checked.entries()) {
-      const base = await this.text.encodeTokens(c.base);
+      const base = (await this.condition(req.segments[i].text, c.base, req.style)).text;
       const length = c.length ?? await generator.estimateLength(base);
-      const part = c.part && { text: await this.text.encodeTokens(c.part.tokens), columns: c.part.columns };
+      const part = c.part && { text: (await this.condition(req.segments[i].part!.text, c.part.tokens, req.style)).text, columns: c.part.columns };
       planned.push({ base, length, part });
       onProgress({ stage: 'text', done: i + 1, total: n });
     }
@@ -338,6 +358,7 @@ export class Engine {
     return {
       frames, frameCount: frames.length / VALUES_PER_FRAME, fps: this.manifest.motion.fps, tokens: chain.tokens, columns: C,
       generator: spec.id, seed: req.seed, composition: { segments, seams }, ...(kept && { decoded }),
+      ...(req.style !== undefined && { style: { id: req.style } }),
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
     };
   }
@@ -362,15 +383,10 @@ export class Engine {
     const tokenized = this.text.tokenize(req.text);
     const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
 
-    if (req.style !== undefined && !this.understanding) throw new GenerateRequestError('This bundle has no understanding file, so it offers no style menu');
-    if (req.style !== undefined && !this.understanding!.styles.some((st) => st.id === req.style)) {
-      throw new GenerateRequestError(`Unknown style "${req.style}"; this bundle knows: ${this.understanding!.styles.map((st) => st.id).join(', ')}`);
-    }
+    this.checkStyle(req.style);
 
     onProgress({ stage: 'text', done: 0, total: 1 });
-    const prompt = await this.text.encodeTokens(tokenized);
-    const conditioning = this.understanding?.conditioning(req.text, prompt.sentenceEmbedding, req.style) ?? req.text;
-    const text = conditioning === req.text ? prompt : await this.text.encodeTokens(this.text.tokenize(conditioning));
+    const { prompt, conditioning, text } = await this.condition(req.text, tokenized, req.style);
     const textDone = now();
     onProgress({ stage: 'text', done: 1, total: 1 });
 

@@ -13,8 +13,8 @@ export interface Provenance {
   prompt?: string;
   generator?: { id: string; title?: string; kind?: 'autoregressive' | 'masked' };
   seed?: number;
-  /** A style-menu style and the text the generator read instead of the prompt. */
-  style?: { id: string; conditioning: string };
+  /** A style-menu style and, for a single prompt, the text the generator read instead of it. */
+  style?: { id: string; conditioning?: string };
   duration?: 'auto' | number;
   token_count?: number;
   sampling?: { temperature: number; top_k: number; top_p: number; guidance_scale: number; steps?: number };
