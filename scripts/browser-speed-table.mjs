@@ -54,7 +54,8 @@ function boundText(parts) {
   return `${parts.bound}: of the request, ${ms(parts.flops_ms)} ms is its MatMul/Conv FLOPs at the measured MatMul rate, `
     + `${ms(parts.memory_traffic_ms)} ms its graphs' time above that (memory traffic and the other operators), `
     + `${ms(parts.overhead_ms)} ms outside its graph runs (per-call overhead); its largest stage is ${parts.largest.stage} `
-    + `(${ms(parts.largest.ms)} ms, ${(parts.largest.flops / 1e9).toFixed(2)} GFLOP)`;
+    + `(${ms(parts.largest.ms)} ms, ${(parts.largest.flops / 1e9).toFixed(2)} GFLOP)`
+    + (parts.overhead_ms < 0 ? '; its graphs ran slower alone than inside the request, so the host\'s speed moved between the two' : '');
 }
 
 const STAGES = ['text', 'tokens', 'decode', 'total'];
