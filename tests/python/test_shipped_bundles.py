@@ -42,7 +42,8 @@ def test_sampling_defaults_are_the_validation_sweeps_picks():
     bundle = {g["id"]: g["defaults"] for g in json.loads((CONFIG_DIR / "bundle_bandai.json").read_text())["generators"]}
     assert sweep["split"] == "val" and sweep["rows"]
     plan = json.loads((CONFIG_DIR / "sampling_sweep.json").read_text())
-    targets = {**{key: key for key in sweep["rows"]}, **plan.get("follow", {})}
+    # a sweep row standing for another row ("row") is an ablation: it applies nothing (motionscribe.eval.sweep)
+    targets = {**{key: key for key in sweep["rows"] if "row" not in plan["rows"].get(key, {})}, **plan.get("follow", {})}
     for key, leader in targets.items():
         picked = sweep["rows"][leader]["picked"]
         assert picked, f"{leader}: no setting kept Diversity near real"
