@@ -160,7 +160,8 @@ for (const threads of threadsOf) {
     const share = shareOfRate(graph.flops, browserMs, run.rate);
     const v = verdict(share, budgets.matmul_share, { atLeast: true });
     budgetRows.push([`${graph.graph} at the MatMul rate`, threads, pct(share), `>= ${pct(budgets.matmul_share)}`, v, `${(100 * Math.abs(v.over)).toFixed(0)} points`,
-      v.met ? '' : `memory traffic and non-MatMul operators: ${ms(browserMs)} ms for ${(graph.flops / 1e9).toFixed(2)} GFLOP `
+      share > 1 ? 'above the measured rate: the host was slower while the MatMul rate was measured than while this graph ran, so this share says little'
+      : v.met ? '' : `memory traffic and non-MatMul operators: ${ms(browserMs)} ms for ${(graph.flops / 1e9).toFixed(2)} GFLOP `
         + `(${gflops(graph.flops, browserMs).toFixed(1)} GFLOP/s against ${run.rate.toFixed(1)}); natively ${pct(shareOfRate(graph.flops, nativeMs, run.nativeRate))} `
         + `of the native rate; ${pct(1 - computeShare(native.profiles[key]))} of its native node time is outside MatMul/Conv (${topOps(key)})`]);
   }
