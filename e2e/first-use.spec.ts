@@ -5,6 +5,9 @@
 // requests before it, per file), then a second visit and an offline reload in the same browser profile, written
 // to export/results/first_use.json (or FIRST_USE_OUT, with BENCH_LABEL naming what was measured) for
 // scripts/first-use-table.mjs. MODELS picks the bundle (bandai), BENCH_RUNS the number of fresh profiles (3).
+// FIRST_USE_BASELINE_URL (the origin of another build served the same way, BENCH_BASELINE_LABEL naming it) measures
+// that build too, run for run in turn with this one, into export/results/first_use_baseline.json: this host's speed
+// drifts between minutes, so the two are compared within one run.
 import { readFileSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -268,22 +271,41 @@ test('first use: cold start, second visit and offline reload (BENCH=1)', async (
   const bundle = process.env.MODELS ?? 'bandai';
   const manifest = readManifest(bundle);
   const budgets = JSON.parse(readFileSync('export/configs/first_use_budgets.json', 'utf8'));
+  const baselineURL = process.env.FIRST_USE_BASELINE_URL;
   const loadBefore = os.loadavg()[0];
-  const measured = [];
-  for (let i = 0; i < runsWanted; i++) measured.push(await measureRun(browser, baseURL, bundle));
+  const measured: Awaited<ReturnType<typeof measureRun>>[] = [];
+  const baselineMeasured: typeof measured = [];
+  for (let i = 0; i < runsWanted; i++) {
+    measured.push(await measureRun(browser, baseURL, bundle));
+    if (baselineURL) baselineMeasured.push(await measureRun(browser, baselineURL, bundle));
+  }
+  const host = { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] };
+  const measuredAt = new Date().toISOString();
+  const write = (out: string, label: string, m: typeof measured) => {
+    const result = summarise(m, { label, bundle, generator: manifest.generators[0].id, chromium: browser.version(), budgets, host, measuredAt });
+    writeFileSync(out, `${JSON.stringify(result, null, 1)}\n`);
+    console.log(`wrote ${path.relative('.', out)}: ${JSON.stringify(result.summary)}`);
+  };
+  write(process.env.FIRST_USE_OUT ?? 'export/results/first_use.json', process.env.BENCH_LABEL ?? 'this checkout', measured);
+  if (baselineURL) write('export/results/first_use_baseline.json', process.env.BENCH_BASELINE_LABEL ?? baselineURL, baselineMeasured);
+  expect(measured.length).toBe(runsWanted);
+});
+
+/** The results file for one build's runs. */
+function summarise(measured: Awaited<ReturnType<typeof measureRun>>[], about: {
+  label: string; bundle: string; generator: string; chromium: string; budgets: unknown;
+  host: { cpus: number; load_1min_before: number; load_1min_after: number }; measuredAt: string;
+}) {
   const runs = measured.map((m) => m.run);
   const pick = (f: (r: (typeof runs)[number]) => number | undefined) => {
     const values = runs.map(f).filter((v): v is number => v !== undefined);
     return values.length ? { median: median(values), min: Math.min(...values), max: Math.max(...values) } : null;
   };
-  const result = {
-    label: process.env.BENCH_LABEL ?? 'this checkout', bundle, generator: manifest.generators[0].id, prompt: PROMPT, runs_count: runs.length,
-    chromium: browser.version(), browser: measured[0].browserInfo, budgets,
-    host: {
-      cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0],
-      speed_probe_ms: measured.map((m) => m.probe),
-    },
-    measured_at: new Date().toISOString(),
+  return {
+    label: about.label, bundle: about.bundle, generator: about.generator, prompt: PROMPT, runs_count: runs.length,
+    chromium: about.chromium, browser: measured[0].browserInfo, budgets: about.budgets,
+    host: { ...about.host, speed_probe_ms: measured.map((m) => m.probe) },
+    measured_at: about.measuredAt,
     summary: {
       cold_ready_ms: pick((r) => r.cold.ready_ms), cold_first_motion_ms: pick((r) => r.cold.first_motion_ms),
       cold_last_byte_ms: pick((r) => r.cold.last_byte_before_ready_ms),
@@ -296,8 +318,4 @@ test('first use: cold start, second visit and offline reload (BENCH=1)', async (
     },
     runs,
   };
-  const out = process.env.FIRST_USE_OUT ?? 'export/results/first_use.json';
-  writeFileSync(out, `${JSON.stringify(result, null, 1)}\n`);
-  console.log(`wrote ${path.relative('.', out)}: ${JSON.stringify(result.summary)}`);
-  expect(runs.length).toBe(runsWanted);
-});
+}

@@ -71,7 +71,8 @@ const lines = [
   'offline visit (`context.setOffline(true)`) in the same profile, each generating too. Figures are medians (min–max) over the runs.',
   'Bytes are what came over the wire (compressed bodies plus headers): from Chromium\'s CDP Network events (Playwright request sizes),',
   'and, as a check, from PerformanceResourceTiming.transferSize in the page and the engine worker. MB = 10^6 bytes.',
-  ...(baseline ? ['', `Baseline: ${baseline.label}, measured the same way (${baseline.measured_at}, host load ${baseline.host.load_1min_before.toFixed(2)}).`] : []),
+  ...(baseline ? ['', `Baseline: ${baseline.label}, measured in the same run, run for run in turn with this checkout (${baseline.measured_at}; host load ${baseline.host.load_1min_before.toFixed(2)} before and ` +
+    `${baseline.host.load_1min_after.toFixed(2)} after the whole run, probe ${baseline.host.speed_probe_ms.map((p) => `${p.toFixed(0)} ms`).join(', ')}). Other work shares this host's 2 cores, so times move with its load: each column carries its own probes.`] : []),
   '',
   `| figure | this checkout |${baseline ? ' baseline |' : ''} budget (issue #20) | met |`,
   `| --- | --- |${baseline ? ' --- |' : ''} --- | --- |`,
