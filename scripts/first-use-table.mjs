@@ -1,11 +1,14 @@
 // docs/results/first_use.md from export/results/first_use.json (e2e/first-use.spec.ts, `npm run bench:first-use`)
 // and the budgets it carries (export/configs/first_use_budgets.json); with a baseline results file
-// (export/results/first_use_baseline.json, measured the same way on an earlier checkout) beside it.
+// (export/results/first_use_baseline.json: an earlier checkout's build measured in the same run, in turn with this
+// one, by FIRST_USE_BASELINE_URL) beside it.
 import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 
 const result = JSON.parse(readFileSync('export/results/first_use.json', 'utf8'));
 const BASELINE = 'export/results/first_use_baseline.json';
-const baseline = existsSync(BASELINE) ? JSON.parse(readFileSync(BASELINE, 'utf8')) : null;
+// Only a baseline measured in the same run (FIRST_USE_BASELINE_URL): times on this host compare within one run only.
+const found = existsSync(BASELINE) ? JSON.parse(readFileSync(BASELINE, 'utf8')) : null;
+const baseline = found && found.measured_at === result.measured_at ? found : null;
 const manifest = JSON.parse(readFileSync(`public/models/${result.bundle}/manifest.json`, 'utf8'));
 const { budgets } = result;
 
