@@ -12,7 +12,7 @@ import { readFileSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { expect, test, type Browser, type BrowserContext, type Page, type Request } from '@playwright/test';
-import { speedProbe } from './speedProbe';
+import { speedProbe } from '../scripts/bench-probe.mjs';
 
 interface BundleManifest {
   text_encoder: { tokenizer_dir: string; onnx: { file: string } };
@@ -217,7 +217,7 @@ async function measureRun(browser: Browser, baseURL: string | undefined, bundle:
   const beforeMotion = coldAll.filter((f) => f.sentAt <= cold.firstMotionAt);
   const timing = await resourceTimingBytes(page, cold.firstMotionAt, cold.origin + cold.readyMs);
   const browserInfo = await page.evaluate(() => ({ isolated: globalThis.crossOriginIsolated, cores: navigator.hardwareConcurrency }));
-  const probe = await speedProbe(page);
+  const probe = await page.evaluate(speedProbe);
   // A user comes back later: by then the service worker (if any: it registers after the first motion) has
   // installed and the caches are written.
   const serviceWorker = await page.evaluate(() => Promise.race([

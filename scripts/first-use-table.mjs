@@ -69,7 +69,7 @@ const lines = [
   `Production build served by \`vite preview\` on localhost (gzip on the fly), headless Chromium ${result.chromium}, ${result.browser.isolated ? 'cross-origin isolated' : 'not isolated'},`,
   `${result.browser.cores} cores seen by the page; bundle \`${result.bundle}\`, its first generator \`${result.generator}\`, default settings, prompt "${result.prompt}".`,
   `Host: ${result.host.cpus} CPUs, load average ${result.host.load_1min_before.toFixed(2)} before and ${result.host.load_1min_after.toFixed(2)} after;`,
-  `CPU speed probe (e2e/speedProbe.ts, the loop of e2e/bench-generation.spec.ts; lower is faster): ${probes.map((p) => `${p.toFixed(0)} ms`).join(', ')}.`,
+  `CPU speed probe (scripts/bench-probe.mjs, the speed benchmark's, in the page after each cold visit; lower is faster): ${probes.map((p) => `${p.toFixed(0)} ms`).join(', ')}.`,
   `Each of ${result.runs_count} runs is a fresh browser profile: a cold visit (empty caches) that generates once, then a second visit and an`,
   'offline visit (`context.setOffline(true)`) in the same profile, each generating too. Figures are medians (min–max) over the runs.',
   'Bytes are what came over the wire (compressed bodies plus headers): from Chromium\'s CDP Network events (Playwright request sizes),',
