@@ -87,7 +87,7 @@ const lines = [
   ...(busy ? [`- The host was busy: its load average passed its ${result.host.cpus} CPUs, so other work shared the cores. The times are slower`,
     '  than a quiet host\'s, and the phases, minutes apart, may have shared them unevenly: read the probes beside each phase.'] : []),
   `- Cells: each generator at ${result.bench.seconds.join(', ')} s, guided (its default scale) and unguided; the masked one at its shipped`,
-  `  ${gen('masked')?.defaults.steps ?? '–'} iterations, and at ${result.bench.masked_iterations.join(', ')} at ${Math.max(...result.bench.seconds)} s (the sweep at one duration keeps the run near 10 minutes).`,
+  `  ${gen('masked')?.defaults.steps ?? '–'} iterations, and at ${[...new Set([...result.bench.masked_iterations, gen('masked')?.defaults.steps].filter((n) => n !== undefined))].sort((a, b) => a - b).join(', ')} at ${Math.max(...result.bench.seconds)} s (the sweep at one duration keeps the run near 10 minutes).`,
   `- Runs: ${result.bench.runs} per cell after one warm-up, fewer once a cell has run ${result.bench.browser_cell_seconds} s in the browser (at least ${result.bench.min_runs})`,
   `  or ${native.runs.cell_seconds} s natively (at least ${native.runs.min_runs}): the slowest cells; every table gives its run counts. Times are medians, p10–p90 in brackets.`,
   '',

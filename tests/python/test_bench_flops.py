@@ -95,6 +95,9 @@ def test_plan_calls_each_graph_as_a_request_does(manifest):
     assert [c["calls"] for c in calls["tokens"]] == [18]
     assert calls["tokens"][0]["feeds"]["tokens"]["dims"] == [1, 49, 6]
     assert calls["decode"][0]["feeds"]["tokens"]["dims"] == [1, 49, 6]
-    # every duration guided and unguided; the masked iteration sweep at the longest duration only
+    # every duration guided and unguided; the masked iteration sweep at the longest duration only, with the shipped
+    shipped = next(g for g in manifest["generators"] if g["kind"] == "masked")["defaults"]["steps"]
     assert sum(c.generator == "ar_conv2d" for c in cells.values()) == 2 * len(config["seconds"])
-    assert sorted({c.iterations for c in cells.values() if c.kind == "masked" and c.seconds == 9.8}) == config["masked_iterations"]
+    assert sorted({c.iterations for c in cells.values() if c.kind == "masked" and c.seconds == 9.8}) == \
+        sorted({*config["masked_iterations"], shipped})
+    assert {c.iterations for c in cells.values() if c.kind == "masked" and c.seconds != 9.8} == {shipped}

@@ -48,8 +48,10 @@ def cells(manifest: dict, config: dict) -> list[Cell]:
         guided = gen["defaults"]["guidance_scale"]
         for seconds in config["seconds"]:
             n = token_count_for_seconds(seconds, fps, downsample, gen["max_tokens"])
-            sweep = config["masked_iterations"] if seconds == max(config["seconds"]) else [shipped]
-            for iterations in (sweep if gen["kind"] == "masked" else [None]):
+            # the sweep always holds the shipped iterations, so every duration has the cell the budgets read
+            longest = seconds == max(config["seconds"])
+            sweep = (sorted({*config["masked_iterations"], shipped}) if longest else [shipped]) if gen["kind"] == "masked" else [None]
+            for iterations in sweep:
                 for guidance in (guided, 1.0):
                     out.append(Cell(gen["id"], gen["kind"], seconds, n, iterations, guidance))
     return out
