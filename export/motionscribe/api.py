@@ -74,14 +74,16 @@ class Bundle:
         if style not in self.understanding.style_ids:
             raise RequestError(f"Unknown style {style!r}; this bundle knows: {', '.join(self.understanding.style_ids)}")
 
-    def condition(self, text: str, style: str | None, encoded: Text | None = None) -> tuple[str, Text]:
+    def condition(self, text: str, style: str | None, encoded: Text | None = None,
+                  understood: UnderstoodAs | None = None) -> tuple[str, Text]:
         """What the generator reads for `text` and its encoding: the prompt itself, or with a style-menu `style`
-        (checked by check_style) the style caption of the content it is understood as. `encoded`: the
-        prompt's encoding when already made."""
+        (checked by check_style) the style caption of the content it is understood as. `encoded` and
+        `understood`: the prompt's encoding and reading when already made."""
         encoded = self.encode_text(text) if encoded is None else encoded
         if style is None:
             return text, encoded
-        caption = self.understanding.conditioning(text, encoded.sentence[0], style)
+        understood = self.understand(text, encoded.sentence) if understood is None else understood
+        caption = self.understanding.conditioning(text, understood, style)
         return caption, self.encode_text(caption)
 
     def understand(self, text: str, sentence: np.ndarray | None = None) -> UnderstoodAs | None:
@@ -271,7 +273,7 @@ class Bundle:
         understood = self.understand(text, encoded.sentence)
         if understood is not None and not understood.in_domain:
             warnings.warn(understood.message(self.understanding.known), OutOfDomainWarning, stacklevel=2)
-        conditioning, encoded = self.condition(text, style, encoded)
+        conditioning, encoded = self.condition(text, style, encoded, understood)
         codes = self.tokens(gen, encoded, settings, seed, token_count, prefix=prefix)
         made = provenance.generation_provenance(self.manifest, gen, prompt=text, seed=seed, duration=asked,
                                                 token_count=len(codes), settings=settings, prefix=prefix,

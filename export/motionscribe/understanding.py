@@ -142,10 +142,10 @@ class Understanding:
             raise ValueError(f"unknown style {style!r}; this bundle knows: {', '.join(self.style_ids)}")
         return f"A person {phrase} {adverb}."
 
-    def conditioning(self, text: str, embedding: np.ndarray, style: str | None) -> str:
+    def conditioning(self, text: str, understood: UnderstoodAs, style: str | None) -> str:
         """What the generator reads for `text`: the text itself, or with a picked `style` the style caption of
-        the content `text` is understood as."""
-        return text if style is None else self.style_caption(self(text, embedding).content, style)
+        the content it is understood as (`understood`: this file's reading of it)."""
+        return text if style is None else self.style_caption(understood.content, style)
 
     @cached_property
     def known(self) -> list[str]:

@@ -152,15 +152,15 @@ def test_golden_is_what_the_shipped_file_gives(shipped):
         assert (got.content, got.style, got.english, got.in_domain, got.nearest, got.suggestions, got.line()) == \
             (case["content"], case["style"], case["english"], case["in_domain"], case["nearest"], case["suggestions"], case["line"])
         assert got.score == pytest.approx(case["score"], abs=1e-9)
-        assert shipped.conditioning(case["text"], e, case["menu_style"]) == case["conditioning"]
+        assert shipped.conditioning(case["text"], got, case["menu_style"]) == case["conditioning"]
     assert len({c["menu_style"] for c in golden["cases"]}) >= 10
 
 
 def test_a_picked_style_conditions_on_the_style_caption_of_the_understood_content(shipped):
     walk_back = next(i for i, t in enumerate(shipped.texts) if shipped.contents[shipped.content_of[i]]["id"] == "walk-back")
     e = shipped.embeddings[walk_back]
-    assert shipped.conditioning("x", e, None) == "x"
-    caption = shipped.conditioning("backwards, please", e, "tired")
+    assert shipped.conditioning("x", shipped("x", e), None) == "x"
+    caption = shipped.conditioning("backwards, please", shipped("backwards, please", e), "tired")
     bank = load_bank()
     assert caption == f"A person {bank['contents']['walk-back']['present'][0]} {bank['styles']['tired']['adv_post'][0]}."
     assert sorted(shipped.style_ids) == sorted(bank["styles"])

@@ -48,8 +48,8 @@ describe('the rule, against the Python golden', () => {
       nearest: want.nearest, suggestions: want.suggestions, line: want.line,
     });
     expect(got.score).toBeCloseTo(want.score, 9);
-    expect(understanding.conditioning(want.text, embeddings[i], want.menu_style)).toBe(want.conditioning);
-    expect(understanding.conditioning(want.text, embeddings[i], undefined)).toBe(want.text);
+    expect(understanding.conditioning(want.text, got, want.menu_style)).toBe(want.conditioning);
+    expect(understanding.conditioning(want.text, got, undefined)).toBe(want.text);
   });
 });
 

@@ -20,7 +20,7 @@ import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstru
 import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
-import { TextEncoderModel, type TextCondition, type TokenizedText } from './text';
+import { TextEncoderModel, type TextCondition } from './text';
 import { loadUnderstanding, type Understanding } from './understanding';
 import { MotionTokenizer, TOKENIZER_DECODER_IO, TOKENIZER_ENCODER_IO } from './tokenizer';
 
@@ -228,7 +228,6 @@ export class Engine {
     return codes;
   }
 
-  /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams. */
   /** A style-menu style must be one of the bundle's (checked before any model runs). */
   private checkStyle(style: string | undefined): void {
     if (style === undefined) return;
@@ -239,15 +238,16 @@ export class Engine {
   }
 
   /**
-   * What the generator reads for a prompt (`tokens`: its tokenization): the prompt's own encoding, or with a
-   * style-menu style its style caption's (engine/understanding.ts; Python: Bundle.condition).
+   * What the generator reads for a prompt (`prompt`: its encoding; `understood`: its reading, when already made):
+   * the prompt itself, or with a style-menu style its style caption (engine/understanding.ts; Python: Bundle.condition).
    */
-  private async condition(text: string, tokens: TokenizedText, style: string | undefined) {
-    const prompt = await this.text.encodeTokens(tokens);
-    const conditioning = style === undefined ? text : this.understanding!.conditioning(text, prompt.sentenceEmbedding, style);
-    return { prompt, conditioning, text: conditioning === text ? prompt : await this.text.encodeTokens(this.text.tokenize(conditioning)) };
+  private async condition(text: string, prompt: TextCondition, style: string | undefined, understood?: Understood) {
+    if (style === undefined) return { conditioning: text, text: prompt };
+    const conditioning = this.understanding!.conditioning(text, understood ?? this.understanding!.understand(text, prompt.sentenceEmbedding), style);
+    return { conditioning, text: await this.text.encodeTokens(this.text.tokenize(conditioning)) };
   }
 
+  /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams. */
   async chain(req: ChainRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {
     const start = now();
     const spec = this.generatorSpec(req.generator);
@@ -310,9 +310,11 @@ export class Engine {
     onProgress({ stage: 'text', done: 0, total: n });
     const planned: PlannedSegment[] = [];
     for (const [i, c] of checked.entries()) {
-      const base = (await this.condition(req.segments[i].text, c.base, req.style)).text;
+      const base = (await this.condition(req.segments[i].text, await this.text.encodeTokens(c.base), req.style)).text;
       const length = c.length ?? await generator.estimateLength(base);
-      const part = c.part && { text: (await this.condition(req.segments[i].part!.text, c.part.tokens, req.style)).text, columns: c.part.columns };
+      const part = c.part && {
+        text: (await this.condition(req.segments[i].part!.text, await this.text.encodeTokens(c.part.tokens), req.style)).text, columns: c.part.columns,
+      };
       planned.push({ base, length, part });
       onProgress({ stage: 'text', done: i + 1, total: n });
     }
@@ -381,12 +383,13 @@ export class Engine {
     }
     const timing = tokenTiming(this.manifest, spec);
     const tokenized = this.text.tokenize(req.text);
+    this.checkStyle(req.style);
     const [generator, tokenizer] = await Promise.all([this.generator(spec.id), this.tokenizer(spec.tokenizer)]);
 
-    this.checkStyle(req.style);
-
     onProgress({ stage: 'text', done: 0, total: 1 });
-    const { prompt, conditioning, text } = await this.condition(req.text, tokenized, req.style);
+    const prompt = await this.text.encodeTokens(tokenized);
+    const understood = this.understanding?.understand(req.text, prompt.sentenceEmbedding);
+    const { conditioning, text } = await this.condition(req.text, prompt, req.style, understood);
     const textDone = now();
     onProgress({ stage: 'text', done: 1, total: 1 });
 
@@ -428,7 +431,7 @@ export class Engine {
       generator: spec.id,
       seed: req.seed,
       timings: { text_ms: textDone - start, generate_ms: generated - textDone, decode_ms: end - generated, total_ms: end - start },
-      ...(this.understanding && { understood: this.understanding.understand(req.text, prompt.sentenceEmbedding) }),
+      ...(understood && { understood }),
       ...(req.style !== undefined && { style: { id: req.style, conditioning } }),
     };
   }

@@ -97,9 +97,9 @@ export class Understanding {
     return `A person ${phrase} ${adverb}.`;
   }
 
-  /** What the generator reads for `text`: the text itself, or with a picked `style` the style caption of its understood content. */
-  conditioning(text: string, embedding: ArrayLike<number>, style: string | undefined): string {
-    return style === undefined ? text : this.styleCaption(this.understand(text, embedding).content, style);
+  /** What the generator reads for `text`: the text itself, or with a picked `style` the style caption of its understood content (`understood`: this file's reading of it). */
+  conditioning(text: string, understood: Understood, style: string | undefined): string {
+    return style === undefined ? text : this.styleCaption(understood.content, style);
   }
 
   /** False for a prompt with a letter past non_latin_above, or with more foreign than English function words. */

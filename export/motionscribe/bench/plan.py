@@ -48,9 +48,12 @@ def cells(manifest: dict, config: dict) -> list[Cell]:
         guided = gen["defaults"]["guidance_scale"]
         for seconds in config["seconds"]:
             n = token_count_for_seconds(seconds, fps, downsample, gen["max_tokens"])
-            # the sweep always holds the shipped iterations, so every duration has the cell the budgets read
-            longest = seconds == max(config["seconds"])
-            sweep = (sorted({*config["masked_iterations"], shipped}) if longest else [shipped]) if gen["kind"] == "masked" else [None]
+            if gen["kind"] != "masked":
+                sweep = [None]
+            elif seconds == max(config["seconds"]):     # the sweep always holds the shipped iterations the budgets read
+                sweep = sorted({*config["masked_iterations"], shipped})
+            else:
+                sweep = [shipped]
             for iterations in sweep:
                 for guidance in (guided, 1.0):
                     out.append(Cell(gen["id"], gen["kind"], seconds, n, iterations, guidance))

@@ -75,19 +75,19 @@ def conditioning_texts(sets: dict[str, ParaphraseSet], styled_prompts: list, sty
     conditioning texts (the app's rule, with the bundle's own text encoder)."""
     from ..data.dataset import MotionDataset
     from ..paths import MODELS_DIR
-    from .retrieval import retrieval_index
+    from .retrieval import NearestCaptionRetrieval, retrieval_index
     from .understanding import encoder
 
     index = retrieval_index(MotionDataset(data, "train"), text)
-    nearest = {name: [index.captions[int(i)] for i in (text.sentence(p.texts) @ index.embeddings.T).argmax(1)]
-               for name, p in sets.items()}
+    retrieval = NearestCaptionRetrieval(index, text)
+    nearest = {name: [index.captions[int(i)] for i in retrieval.nearest(p.texts)] for name, p in sets.items()}
     bundle, encode = encoder(MODELS_DIR / "bandai")
     understanding = bundle.understanding
     plain = [canonical_caption(c.label.split("|")[0], bank) for c in styled_clips]
     prompts = [p for p in styled_prompts if p is not None]
-    menu = {"clips": [understanding.conditioning(t, e, c.label.split("|")[1])
+    menu = {"clips": [understanding.conditioning(t, understanding(t, e), c.label.split("|")[1])
                       for t, e, c in zip(plain, encode(plain), styled_clips)],
-            "prompts": [understanding.conditioning(p["text"], e, p["style"])
+            "prompts": [understanding.conditioning(p["text"], understanding(p["text"], e), p["style"])
                         for p, e in zip(prompts, encode([p["text"] for p in prompts]))],
             "prompt_styles": [p["style"] for p in prompts]}
     return nearest, menu

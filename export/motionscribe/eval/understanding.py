@@ -265,7 +265,7 @@ def golden(understanding: Understanding, calibration: dict, count: int = 12) -> 
         menu = understanding.style_ids[i % len(understanding.style_ids)]
         cases.append({"text": t, "content": u.content, "style": u.style, "score": u.score, "english": u.english,
                       "in_domain": u.in_domain, "weak": u.weak, "nearest": u.nearest, "suggestions": u.suggestions,
-                      "line": u.line(), "menu_style": menu, "conditioning": understanding.conditioning(t, e, menu)})
+                      "line": u.line(), "menu_style": menu, "conditioning": understanding.conditioning(t, u, menu)})
     return {"description": "Prompts, their sentence embeddings (the bandai bundle's encoder) and what "
                            "motionscribe.understanding makes of them with public/models/bandai/understanding.json; "
                            "tests/web/understanding.test.ts runs web/engine/understanding.ts on the same embeddings.",
