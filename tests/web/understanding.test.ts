@@ -138,9 +138,21 @@ describe('the engine', () => {
     await expect(engine.chain({ segments, generator, seed: 3, style: 'sleepy' })).rejects.toThrow(/Unknown style "sleepy"/);
   });
 
+  it('reads a prompt with a picked style as the chain does (the chain panel shows it), and refuses an unknown style', async () => {
+    const engine = await load(bundleWithUnderstanding());
+    const reads = (await Promise.all(['walk forward', 'bow'].map((text) => engine.reads(text, 'tired')))) as string[];
+    expect(reads[0]).toBe(understanding.styleCaption((await engine.understand('walk forward'))!.content, 'tired'));
+    const generator = 'masked_joint2d';
+    const styled = await engine.chain({ segments: [{ text: 'walk forward', seconds: 1 }, { text: 'bow', seconds: 1 }], generator, seed: 3, style: 'tired' });
+    const direct = await engine.chain({ segments: reads.map((text) => ({ text, seconds: 1 })), generator, seed: 3 });
+    expect(Array.from(styled.tokens)).toEqual(Array.from(direct.tokens));
+    await expect(engine.reads('walk forward', 'sleepy')).rejects.toThrow(/Unknown style "sleepy"/);
+  });
+
   it('says nothing for a bundle without an understanding file', async () => {
     const engine = await load(path.join(FIXTURES, 'manifest.json'));
     expect(await engine.understand('a person walks forward')).toBeNull();
+    expect(await engine.reads('a person walks forward', 'elderly')).toBeNull();
     expect((await engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3 })).understood).toBeUndefined();
     await expect(engine.generate({ text: 'a person walks forward', seconds: 1, seed: 3, style: 'elderly' }))
       .rejects.toThrow(/no understanding file/);

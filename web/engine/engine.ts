@@ -242,10 +242,23 @@ export class Engine {
    */
   async condition(text: string, prompt: TextCondition, style: string | undefined, understood?: Understood) {
     if (style === undefined) return { conditioning: text, text: prompt };
-    const conditioning = this.understanding!.conditioning(text, understood ?? this.understanding!.understand(text, prompt.sentenceEmbedding), style);
+    const conditioning = this.styleCaption(text, prompt, style, understood);
     return { conditioning, text: await this.text.encodeTokens(this.text.tokenize(conditioning)) };
   }
 
+  private styleCaption(text: string, prompt: TextCondition, style: string, understood?: Understood): string {
+    return this.understanding!.conditioning(text, understood ?? this.understanding!.understand(text, prompt.sentenceEmbedding), style);
+  }
+
+  /**
+   * What the generator reads for `text` with the style menu at `style`, as generate and chain read it (condition):
+   * the chain panel shows it on each segment. Null without an understanding file; an unknown style is refused.
+   */
+  async reads(text: string, style: string): Promise<string | null> {
+    if (!this.understanding) return null;
+    this.checkStyle(style);
+    return this.styleCaption(text, await this.text.encodeTokens(this.text.tokenize(text)), style);
+  }
 
   /** A chain of segments, each optionally composed with a body-part prompt, joined by in-betweened seams (chainRequest.ts). */
   chain(req: ChainRequest, onProgress: (p: GenerateProgress) => void = () => {}): Promise<GenerateResult> {

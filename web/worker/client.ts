@@ -165,6 +165,13 @@ export class EngineClient {
     return msg.result;
   }
 
+  /** What the generator reads for `text` with style-menu `style` (its style caption); null when the bundle has no understanding file. */
+  async reads(text: string, style: string): Promise<string | null> {
+    const msg = await this.send({ type: 'reads', id: this.nextId++, text, style });
+    if (msg.type !== 'reading') throw new Error(`Unexpected reply ${msg.type}`);
+    return msg.result;
+  }
+
   terminate(): void {
     for (const p of this.pending.values()) clearTimeout(p.watchdog);
     this.worker.terminate();

@@ -46,6 +46,10 @@ async function handle(msg: WorkerRequest): Promise<void> {
     post({ type: 'understood', id: msg.id, result: await engine.understand(msg.text) });
     return;
   }
+  if (msg.type === 'reads') {
+    post({ type: 'reading', id: msg.id, result: await engine.reads(msg.text, msg.style) });
+    return;
+  }
   if (msg.type === 'reconstruct') {
     const result = await engine.reconstruct(msg.request);
     // `original` may share the request's buffer (no trimming needed): transfer each buffer once.

@@ -1,5 +1,5 @@
 // Messages between the app and engine.worker.ts. Every request carries an id; the worker answers it with
-// any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed`, `understood` or `error`.
+// any number of `progress` messages, then exactly one `loaded`, `generated`, `reconstructed`, `understood`, `reading` or `error`.
 import type { Manifest } from '../contracts/manifest';
 import type {
   ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult, Understood,
@@ -15,7 +15,9 @@ export type WorkerRequest =
   | { type: 'chain'; id: number; request: ChainRequest }
   | { type: 'reconstruct'; id: number; request: ReconstructRequest }
   /** Answered with `understood`: how the prompt reads to this bundle (null without an understanding file). */
-  | { type: 'understand'; id: number; text: string };
+  | { type: 'understand'; id: number; text: string }
+  /** Answered with `reading`: the text the generator reads for `text` with style-menu `style` (null without an understanding file). */
+  | { type: 'reads'; id: number; text: string; style: string };
 
 /** What went wrong, so the UI can word it: a bad bundle, a missing file, the user's text, their settings, or the runtime. */
 export type ErrorKind = 'manifest' | 'file' | 'model' | 'text' | 'request' | 'runtime';
@@ -28,4 +30,5 @@ export type WorkerResponse =
   | { type: 'generated'; id: number; result: GenerateResult }
   | { type: 'reconstructed'; id: number; result: ReconstructResult }
   | { type: 'understood'; id: number; result: Understood | null }
+  | { type: 'reading'; id: number; result: string | null }
   | { type: 'error'; id: number; error: WorkerError };
