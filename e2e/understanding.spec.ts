@@ -87,3 +87,38 @@ test('the style menu sets the style: the motion file records the pick and the ca
   await expect.poll(() => new URL(page.url()).searchParams.has('style'), { timeout: 120_000 }).toBe(false);
   await expect(page.getByTestId('status').filter({ hasText: 'Generated' })).toBeVisible();
 });
+
+test('with a style picked, each chain segment shows the style caption the generator reads; from the prompt, none', async ({ page }) => {
+  test.setTimeout(240_000);
+  await page.goto('/?models=bandai');
+  await waitForReady(page);
+  await page.getByLabel('Generator').selectOption('masked_joint2d_c6');
+  const prompt = page.getByLabel('Describe a motion');
+  await prompt.fill('a person walks backward');
+  await expect(page.getByTestId('understood')).toContainText('Understood as: walking backward');
+  const menu = page.getByTestId('style-menu');
+  await menu.selectOption('elderly');
+  // The caption a plain generation read for the first segment's prompt: the row must show the same one.
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
+  await expect(done).toBeVisible();
+  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
+  const conditioning: string = JSON.parse(readFileSync((await file.path())!, 'utf8')).provenance.style.conditioning;
+  expect(conditioning).toMatch(/^A person .*backward.* like an old person\.$/);
+
+  await prompt.fill('a person walks backward, then a person walks forward');
+  const chain = page.getByTestId('chain-panel');
+  const rows = chain.getByTestId('chain-segment');
+  await expect(rows).toHaveCount(2);
+  await expect(rows.nth(0).getByTestId('chain-reads-text')).toHaveText(`reads: ${conditioning}`);
+  await expect(rows.nth(1).getByTestId('chain-reads-text')).toHaveText(/^reads: A person .*forward.* like an old person\.$/);
+  await expect(chain.getByTestId('chain-reads-part')).toHaveCount(0);
+
+  // An edited segment shows its new prompt's caption.
+  await chain.getByLabel('Segment 2 prompt').fill('a person walks backward');
+  await expect(rows.nth(1).getByTestId('chain-reads-text')).toHaveText(`reads: ${conditioning}`);
+
+  await menu.selectOption('');
+  await expect(chain.getByTestId('chain-reads')).toHaveCount(0);
+});

@@ -7,7 +7,7 @@ import { parseMotionFile } from '../../web/app/motionFile';
 import { chainProvenance, withEdits } from '../../web/app/provenance';
 import { parseManifest } from '../../web/contracts/manifest';
 import { motionDocument } from '../../web/export/motionJson';
-import { chainRequest, draftsFromPrompt, draftsProblem, move, timelineRows, withPartText } from '../../web/app/chain';
+import { chainRequest, draftReadings, draftsFromPrompt, draftsProblem, draftTexts, move, timelineRows, withPartText } from '../../web/app/chain';
 import { extendedMap, stepsFor } from '../../web/app/editing';
 import type { Composition } from '../../web/engine/api';
 
@@ -39,6 +39,22 @@ describe('segment drafts', () => {
       generator: 'm', seed: 3, steps: 4,
       segments: [{ text: 'walk', seconds: 2, part: { text: 'wave', parts: ['right arm'] } }, { text: 'bow', seconds: 'auto' }],
     });
+  });
+  it('ask for the prompts the request sends, trimmed, each once', () => {
+    const drafts = [{ text: ' walk ', part: ' wave ', parts: ['right arm'], seconds: 2 }, { text: 'walk', part: ' ', parts: [], seconds: 1 },
+      { text: '', part: '', parts: [], seconds: 1 }];
+    expect(draftTexts(drafts)).toEqual(['walk', 'wave']);
+  });
+  it('show what the generator reads with a picked style, and nothing from the prompt or before the engine answers', () => {
+    const drafts = [{ text: ' walk ', part: 'wave', parts: ['right arm'], seconds: 2 }, { text: 'bow', part: '', parts: [], seconds: 1 }];
+    const answers = new Map<string, string | null>([['walk', 'A person walks forward wearily.'], ['wave', null]]);
+    const read = (text: string) => answers.get(text);
+    expect(draftReadings(drafts, 'tired', read)).toEqual([{ text: 'A person walks forward wearily.', part: null }, { text: null, part: null }]);
+    expect(draftReadings(drafts, '', read)).toEqual([{ text: null, part: null }, { text: null, part: null }]);
+    answers.set('bow', 'A person bows wearily.').set('wave', 'A person waves wearily.');
+    expect(draftReadings(drafts, 'tired', read)).toEqual([
+      { text: 'A person walks forward wearily.', part: 'A person waves wearily.' }, { text: 'A person bows wearily.', part: null },
+    ]);
   });
   it('reorder', () => {
     expect(move(['a', 'b', 'c'], 2, 0)).toEqual(['c', 'a', 'b']);

@@ -6,10 +6,11 @@ import type { GeneratorSpec, Manifest } from '../contracts/manifest';
 import { columnPartNames } from '../contracts/editing';
 import type { ChainRequest, GenerateProgress, GenerateResult } from '../engine/api';
 import type { EngineClient } from '../worker/client';
-import { chainRequest, draftsFromPrompt, draftsProblem, move, withPartText, type SegmentDraft } from './chain';
+import { chainRequest, draftReadings, draftsFromPrompt, draftsProblem, draftTexts, move, withPartText, type SegmentDraft } from './chain';
 import { describeError } from './errors';
 import { supportsAuto, toRequest, type FormValues } from './settings';
 import type { Status } from './StatusLine';
+import { useStyleReadings } from './useStyleReadings';
 
 export const CHAIN_UNAVAILABLE = 'Chaining and composing need the masked generator: choose it above.';
 
@@ -41,6 +42,8 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
   const names = masked && tokenizer ? columnPartNames(tokenizer.joint_groups, tokenizer.columns) : [];
   const canAuto = spec !== undefined && supportsAuto(spec);
   const problem = draftsProblem(drafts);
+  // With a style picked, each row shows the style caption the generator will read instead of its prompt.
+  const readings = draftReadings(drafts, values.style, useStyleReadings(client, draftTexts(drafts), values.style));
   const update = (i: number, next: SegmentDraft) => setDrafts((ds) => ds.map((d, j) => (j === i ? next : d)));
 
   async function generate() {
@@ -105,6 +108,13 @@ export function ChainPanel({ values, spec, manifest, client, busy, setBusy, onSt
                 <button type="button" aria-label={`Remove segment ${i + 1}`} onClick={() => setDrafts((ds) => ds.filter((_, j) => j !== i))}>✕</button>
               </span>
             </div>
+            {(readings[i].text !== null || readings[i].part !== null) && (
+              <p className="muted small chain-reads" data-testid="chain-reads">
+                {readings[i].text !== null && <span data-testid="chain-reads-text">reads: {readings[i].text}</span>}
+                {readings[i].text !== null && readings[i].part !== null && ' · '}
+                {readings[i].part !== null && <span data-testid="chain-reads-part">part reads: {readings[i].part}</span>}
+              </p>
+            )}
             {d.part.trim() !== '' && names.length > 0 && (
               <div className="row chain-parts" data-testid="chain-parts">
                 {[...new Set(names)].map((name) => (

@@ -8,7 +8,7 @@ import type { EngineClient } from '../worker/client';
 import examples from './examplePrompts.json';
 
 /** Typing pauses this long before the prompt is read (one text-encoder run, a few ms to tens of ms). */
-const DEBOUNCE_MS = 350;
+export const DEBOUNCE_MS = 350;
 
 export interface UnderstoodAsProps {
   client: EngineClient | null;

@@ -1,5 +1,6 @@
 // The chain / compose panel's pure parts: a prompt split into editable segment drafts (the contract's split
-// rules), drafts into an engine ChainRequest, and a result's composition into timeline rows.
+// rules), drafts into an engine ChainRequest, what each segment's row says the generator reads, and a result's
+// composition into timeline rows.
 import { CHAIN } from '../contracts/editing';
 import type { ChainRequest, ChainSegment, Composition } from '../engine/api';
 import { chainSplit, composeSplit, partsNamed } from '../engine/promptSplit';
@@ -43,6 +44,24 @@ export function chainRequest(drafts: readonly SegmentDraft[], base: Omit<ChainRe
     ...(d.part.trim() && { part: { text: d.part.trim(), parts: [...d.parts] } }),
   }));
   return { ...base, segments };
+}
+
+/** The prompts and part prompts the drafts' chain request sends (trimmed, as chainRequest sends them), each once. */
+export function draftTexts(drafts: readonly SegmentDraft[]): string[] {
+  return [...new Set(drafts.flatMap((d) => [d.text.trim(), d.part.trim()]).filter((t) => t !== ''))];
+}
+
+/** What a segment's row shows the generator reads for its prompt and its part prompt; null: nothing to show. */
+export interface DraftReading { text: string | null; part: string | null }
+
+/**
+ * Each draft's readings with the style menu at `style`: nothing when it reads the style from the prompt (''),
+ * otherwise what `read` has (the engine's reading of a sent prompt, Engine.reads); a prompt it has not read yet
+ * (undefined) or could not (null) shows nothing.
+ */
+export function draftReadings(drafts: readonly SegmentDraft[], style: string, read: (text: string) => string | null | undefined): DraftReading[] {
+  const of = (text: string) => (style === '' || text.trim() === '' ? null : read(text.trim()) ?? null);
+  return drafts.map((d) => ({ text: of(d.text), part: of(d.part) }));
 }
 
 export function move<T>(list: readonly T[], from: number, to: number): T[] {
