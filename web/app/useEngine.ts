@@ -1,6 +1,7 @@
 // The engine worker's lifetime and the bundle chosen by the page URL.
 import { useEffect, useRef, useState } from 'react';
 import type { Manifest } from '../contracts/manifest';
+import { measurePhase } from '../engine/phases';
 import { EngineClient } from '../worker/client';
 import { resolveBundle } from './bundles';
 import { registerServiceWorker } from './serviceWorker';
@@ -22,17 +23,22 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
     if (started.current) return; // React's dev double-invoke must not start two workers
     started.current = true;
     // The service worker registers after the first motion, so its precaching takes nothing from a first visit's downloads.
+    measurePhase('page start', 0);
     const engine = new EngineClient({ onGenerated: registerServiceWorker });
     setClient(engine);
     (async () => {
       try {
         const threads = requestedThreads(search);
+        const resolving = performance.now();
         const entry = await resolveBundle(search);
+        measurePhase('resolve bundle', resolving);
+        const loading = performance.now();
         setBundle({ state: 'loading', message: `Loading ${entry.title}…` });
         // A link's generator loads with the bundle, so its first motion waits for no other.
         const loaded = await engine.load(entry.manifestUrl, (p) => {
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
         }, threads, undefined, parseShareUrl(search).values.generator);
+        measurePhase('engine load', loading);
         setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads });
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });

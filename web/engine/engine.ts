@@ -15,6 +15,7 @@ import {
 import { fetchLoader, type FileCache, type Loader } from './loader';
 import { BundleReader, loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
+import { timed } from './phases';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
 import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
@@ -69,14 +70,14 @@ export class Engine {
     // Asked for smallest first (the largest, the text encoder, last), as reads from the cache are served in turn.
     const chosen = manifest.generators.find((g) => g.id === options.generator) ?? manifest.generators.at(0);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
-    const models = chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id);
-    const understanding = loadUnderstanding(manifest, manifestLocation, files.asLoader()).then((u) => { engine.understanding = u; });
-    const textModel = (async () => {
+    const models = timed<unknown>('generator', () => (chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id)));
+    const understanding = timed('understanding', () => loadUnderstanding(manifest, manifestLocation, files.asLoader())).then((u) => { engine.understanding = u; });
+    const textModel = timed('text encoder', async () => {
       const spec = manifest.text_encoder;
       const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
       engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles);
       files.keep(spec.onnx.file, bytes);
-    })();
+    });
     await Promise.all([textModel, understanding, models]);
     return engine;
   }

@@ -5,6 +5,7 @@
 // matches the manifest's, and the manifest itself is read from there when the network cannot be reached.
 import { bundleFiles, ManifestError, parseManifest, type BundleFile, type Manifest, type OnnxFile } from '../contracts/manifest';
 import { LoadError, sha256Hex, type FileCache, type Loader } from './loader';
+import { timed } from './phases';
 
 /** What is wrong with a file of `size` bytes and sha256 `digest` (null: not computed) against its entry, or null. */
 export function fileProblem(f: BundleFile, size: number, digest: string | null): string | null {
@@ -54,18 +55,19 @@ export class BundleReader {
     const entry = this.entries.get(location);
     if (!entry) return this.loader.read(location);
     const sha256 = entry.sha256 ?? entry.graphSha256;
-    const kept = sha256 && this.cache ? await this.cache.get(location).catch(() => null) : null;
+    const cache = this.cache;
+    const kept = sha256 && cache ? await timed(`cache ${file}`, () => cache.get(location)).catch(() => null) : null;
     if (kept && kept.sha256 === sha256 && fileProblem(entry, kept.bytes.length, null) === null) return kept.bytes;
     let bytes: Uint8Array;
     try {
-      bytes = await this.loader.read(location);
+      bytes = await timed(`fetch ${file}`, () => this.loader.read(location));
     } catch (err) {
       // Only now, with a read failed, ask whether the file is there at all: so the message can say "missing".
       const missing = err instanceof LoadError && (err.missing || (err.status === undefined && await this.loader.size(location).catch(() => 0) === null));
       if (missing) throw new ManifestError(this.manifestLocation, [`${entry.role} file "${entry.file}" is missing (looked for ${location})`]);
       throw err;
     }
-    const problem = fileProblem(entry, bytes.length, entry.sha256 ? await sha256Hex(bytes) : null);
+    const problem = fileProblem(entry, bytes.length, entry.sha256 ? await timed(`sha256 ${file}`, () => sha256Hex(bytes)) : null);
     if (problem) throw new ManifestError(this.manifestLocation, [problem]);
     if (entry.sha256) this.store(location, bytes, entry.sha256);
     return bytes;
@@ -107,7 +109,7 @@ async function readManifestText(location: string, loader: Loader, cache: FileCac
 
 /** Reads, parses and validates a manifest; its files are checked as they are read (BundleReader). */
 export async function loadManifest(manifestLocation: string, loader: Loader, cache: FileCache | null = null): Promise<Manifest> {
-  return parseManifest(await readManifestText(manifestLocation, loader, cache), manifestLocation);
+  return timed('manifest', async () => parseManifest(await readManifestText(manifestLocation, loader, cache), manifestLocation));
 }
 
 /**

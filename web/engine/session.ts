@@ -3,6 +3,7 @@
 import * as ort from 'onnxruntime-web/wasm';
 import type { OnnxFile } from '../contracts/manifest';
 import { sha256Hex } from './loader';
+import { timed } from './phases';
 
 export { ort };
 
@@ -63,7 +64,7 @@ export async function createSession(
   role: string,
   contract: { inputs: readonly string[]; outputs: readonly string[] },
 ): Promise<ort.InferenceSession> {
-  const digest = await sha256Hex(bytes);
+  const digest = await timed(`sha256 ${spec.file}`, () => sha256Hex(bytes));
   if (digest !== spec.sha256) {
     throw new ModelLoadError(
       `${role} "${spec.file}" has sha256 ${digest}, the manifest says ${spec.sha256}: the file is damaged or from another bundle version`,
@@ -73,7 +74,7 @@ export async function createSession(
   configureRuntime();
   let session: ort.InferenceSession;
   try {
-    session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
+    session = await timed(`session ${spec.file}`, () => ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' }));
   } catch (err) {
     const message = (err as Error).message ?? String(err);
     // ORT starts its WebAssembly backend on the first session: failing that is the runtime's fault, not the file's.

@@ -3,6 +3,7 @@
 import { AutoTokenizer, env, type PreTrainedTokenizer } from '@huggingface/transformers';
 import type { Manifest } from '../contracts/manifest';
 import { TextInputError } from './api';
+import { timed } from './phases';
 import { createSession, finiteFloats, int64Tensor, type ort } from './session';
 import { tokenizerFolder } from './tokenizerFolder';
 
@@ -121,7 +122,7 @@ export class TextEncoderModel {
     const spec = manifest.text_encoder;
     const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
-      loadTextTokenizer(folder.root, folder.name, tokenizerFiles),
+      timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, tokenizerFiles)),
       createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);

@@ -6,6 +6,7 @@
 import type { Manifest } from '../contracts/manifest';
 import type { StyleOption, Understood } from './api';
 import { LoadError, type Loader } from './loader';
+import { measurePhase } from './phases';
 
 export const UNDERSTANDING_FORMAT = 'motionscribe-understanding';
 const SUGGESTIONS = 3;
@@ -169,6 +170,7 @@ export async function loadUnderstanding(manifest: Manifest, manifestLocation: st
   if (!entry) return null;
   const location = loader.resolve(manifestLocation, entry.file);
   const bytes = await loader.read(location);
+  const start = performance.now();
   if (bytes.length !== entry.bytes) {
     throw new LoadError(`${entry.file} is ${bytes.length} bytes, the manifest says ${entry.bytes}: damaged or from another bundle version`, location);
   }
@@ -182,5 +184,7 @@ export async function loadUnderstanding(manifest: Manifest, manifestLocation: st
     return new Understanding(json);
   } catch (err) {
     throw new LoadError(`${entry.file}: ${(err as Error).message}`, location);
+  } finally {
+    measurePhase('understanding parse', start);
   }
 }

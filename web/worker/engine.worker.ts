@@ -4,11 +4,14 @@ import { ManifestError } from '../contracts/manifest';
 import { GenerateRequestError, TextInputError } from '../engine/api';
 import { Engine } from '../engine/engine';
 import { cacheStorageFileCache, LoadError } from '../engine/loader';
+import { measurePhase, timed } from '../engine/phases';
 import { ModelLoadError, maxThreadCount } from '../engine/session';
 import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
 
 declare const self: DedicatedWorkerGlobalScope;
+// From the worker's creation until its modules (ORT's and transformers.js's JavaScript among them) have run.
+measurePhase('worker start', 0);
 
 const wasmPaths = new URL(`${import.meta.env.BASE_URL}ort/`, self.location.origin).href;
 const PROGRESS_INTERVAL_MS = 50;
@@ -65,7 +68,7 @@ async function handle(msg: WorkerRequest): Promise<void> {
 let queue: Promise<void> = Promise.resolve();
 self.onmessage = (event: MessageEvent<WorkerRequest>) => {
   const msg = event.data;
-  queue = queue.then(() => handle(msg).catch((err: unknown) => {
+  queue = queue.then(() => timed(`request ${msg.type}`, () => handle(msg)).catch((err: unknown) => {
     const message = err instanceof Error ? err.message : String(err);
     post({ type: 'error', id: msg.id, error: { kind: kindOf(err), message } });
   }));
