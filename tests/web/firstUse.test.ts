@@ -4,7 +4,7 @@
 import { cpSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { afterAll, describe, expect, it } from 'vitest';
+import { afterAll, describe, expect, it, vi } from 'vitest';
 import { ManifestError, type Manifest } from '../../web/contracts/manifest';
 import { Engine } from '../../web/engine/engine';
 import { LoadError, memoryFileCache, sha256Hex, type FileCache, type Loader } from '../../web/engine/loader';
@@ -97,6 +97,23 @@ describe('the next visit, from the file cache', () => {
     expect(offline.reads, 'only the manifest is asked of the network').toEqual(['manifest.json']);
     const result = await engine.generate({ text: 'a person waves', seconds: 1, seed: 1 });
     expect(result.frameCount).toBeGreaterThan(0);
+  });
+
+  it('neither hashes nor stores again what it read from the cache (the manifest only, which came from the network)', async () => {
+    const cache = memoryFileCache();
+    await load(fileLoader(), { cache });
+    await new Promise((r) => setTimeout(r, 50));
+    const stored: string[] = [];
+    const watching: FileCache = { get: (l) => cache.get(l), put: (l, f) => { stored.push(path.relative(FIXTURES, l)); return cache.put(l, f); } };
+    const digest = vi.spyOn(crypto.subtle, 'digest');
+    try {
+      await load(fileLoader(), { cache: watching });
+      await new Promise((r) => setTimeout(r, 50));
+      expect(stored).toEqual(['manifest.json']);
+      expect(digest).toHaveBeenCalledTimes(1);
+    } finally {
+      digest.mockRestore();
+    }
   });
 
   it('reads a file again when its sha256 in the manifest changed, and keeps the new copy in its place', async () => {

@@ -75,7 +75,7 @@ export class Engine {
     const textModel = timed('text encoder', async () => {
       const spec = manifest.text_encoder;
       const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
-      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles);
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles, files.fromCache(bytes));
       files.keep(spec.onnx.file, bytes);
     });
     await Promise.all([textModel, understanding, models]);
@@ -101,7 +101,7 @@ export class Engine {
   private async session(file: { file: string } & Parameters<typeof createSession>[1], role: string,
     io: { inputs: readonly string[]; outputs: readonly string[] }): Promise<ort.InferenceSession> {
     const bytes = await this.readFile(file.file);
-    const session = await createSession(bytes, file, role, io);
+    const session = await createSession(bytes, file, role, io, this.files.fromCache(bytes));
     this.files.keep(file.file, bytes);
     return session;
   }

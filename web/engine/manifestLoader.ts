@@ -34,6 +34,8 @@ function entries(m: Manifest): Entry[] {
 /** The bundle's files as the engine reads them: each checked against its manifest entry on first use. */
 export class BundleReader {
   private readonly entries: Map<string, Entry>;
+  /** Bytes `read` answered from the cache, kept there under the manifest's sha256: not hashed nor stored again. */
+  private readonly cached = new WeakSet<Uint8Array>();
 
   constructor(readonly manifest: Manifest, readonly manifestLocation: string, private readonly loader: Loader,
     private readonly cache: FileCache | null = null) {
@@ -57,7 +59,10 @@ export class BundleReader {
     const sha256 = entry.sha256 ?? entry.graphSha256;
     const cache = this.cache;
     const kept = sha256 && cache ? await timed(`cache ${file}`, () => cache.get(location)).catch(() => null) : null;
-    if (kept && kept.sha256 === sha256 && fileProblem(entry, kept.bytes.length, null) === null) return kept.bytes;
+    if (kept && kept.sha256 === sha256 && fileProblem(entry, kept.bytes.length, null) === null) {
+      this.cached.add(kept.bytes);
+      return kept.bytes;
+    }
     let bytes: Uint8Array;
     try {
       bytes = await timed(`fetch ${file}`, () => this.loader.read(location));
@@ -73,8 +78,14 @@ export class BundleReader {
     return bytes;
   }
 
-  /** Keeps an ONNX graph that loaded (so its sha256 matched the manifest's) for the next visit. */
+  /** Whether `bytes` (from `read`) came from the cache, stored there with the sha256 the manifest gives them. */
+  fromCache(bytes: Uint8Array): boolean {
+    return this.cached.has(bytes);
+  }
+
+  /** Keeps an ONNX graph that loaded (so its sha256 matched the manifest's) for the next visit, unless it came from there. */
   keep(file: string, bytes: Uint8Array): void {
+    if (this.cached.has(bytes)) return;
     const location = this.location(file);
     const sha256 = this.entries.get(location)?.graphSha256;
     if (sha256) this.store(location, bytes, sha256);

@@ -55,16 +55,18 @@ export class ModelLoadError extends Error {
 }
 
 /**
- * Creates a session from a model's bytes, checking the bytes against the manifest's sha256 and the
- * session's input/output names against both the manifest entry and the names the contract requires.
+ * Creates a session from a model's bytes, checking the bytes against the manifest's sha256 (unless `checked`: bytes
+ * read back from the cache that kept them under that sum once they had matched it) and the session's input/output
+ * names against both the manifest entry and the names the contract requires.
  */
 export async function createSession(
   bytes: Uint8Array,
   spec: OnnxFile,
   role: string,
   contract: { inputs: readonly string[]; outputs: readonly string[] },
+  checked = false,
 ): Promise<ort.InferenceSession> {
-  const digest = await timed(`sha256 ${spec.file}`, () => sha256Hex(bytes));
+  const digest = checked ? spec.sha256 : await timed(`sha256 ${spec.file}`, () => sha256Hex(bytes));
   if (digest !== spec.sha256) {
     throw new ModelLoadError(
       `${role} "${spec.file}" has sha256 ${digest}, the manifest says ${spec.sha256}: the file is damaged or from another bundle version`,

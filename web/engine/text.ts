@@ -116,14 +116,17 @@ export class TextEncoderModel {
     readonly hidden: number,
   ) {}
 
-  /** `tokenizerFiles`: the tokenizer folder's files by name, already read (loadTextTokenizer). */
+  /**
+   * `tokenizerFiles`: the tokenizer folder's files by name, already read (loadTextTokenizer). `checked`: the graph's
+   * bytes came from the cache under the manifest's sha256, so they are not hashed again (createSession).
+   */
   static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array,
-    tokenizerFiles?: ReadonlyMap<string, Uint8Array>): Promise<TextEncoderModel> {
+    tokenizerFiles?: ReadonlyMap<string, Uint8Array>, checked = false): Promise<TextEncoderModel> {
     const spec = manifest.text_encoder;
     const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
       timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, tokenizerFiles)),
-      createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO),
+      createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO, checked),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);
   }
