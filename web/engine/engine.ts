@@ -17,6 +17,7 @@ import { BundleReader, loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { timed } from './phases';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
+import { startRuntime } from './runtimeStart';
 import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
@@ -62,6 +63,8 @@ export class Engine {
     const cache = options.cache ?? null;
     const onProgress = options.onProgress ?? (() => {});
     configureRuntime(options.runtime);
+    // The runtime's start (its WASM compiled, its threads up) runs beside the manifest's fetch and the files' reads.
+    void startRuntime();
     onProgress({ stage: 'manifest', done: 0, total: 1 });
     const manifest = await loadManifest(manifestLocation, loader, cache);
     onProgress({ stage: 'manifest', done: 1, total: 1 });
@@ -138,7 +141,7 @@ export class Engine {
       const role = `generator "${spec.id}"`;
       pending = (async (): Promise<Generator> => {
         // Its graphs and its tokenizer's decoder side by side, each session made as soon as its bytes are in; the
-        // small length estimator asked for first, so the runtime starts (on the first session) before the big reads end.
+        // small length estimator asked for first, so one session is made while the bigger reads go on.
         const lengthEstimator = spec.length_estimator
           ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO).then((s) => new LengthEstimator(s, spec.id))
           : Promise.resolve(null);
