@@ -4,7 +4,8 @@
 
 The config (export/configs/bundle_*.json, paths relative to export/) names the tokenizer checkpoints (required),
 the generator checkpoints (left out while they do not exist), metrics files to copy (when present), the
-provenance, and the text encoder: a folder holding `text_encoder.json` (the browser MiniLM bundle,
+provenance, how the graphs store the weights ("weights": "fp32", the default, or "int8": motionscribe.int8_weights),
+and the text encoder: a folder holding `text_encoder.json` (the browser MiniLM bundle,
 public/models/minilm/), which the manifest points at through a relative path instead of copying its ONNX.
 Writes the ONNX graphs (each checked against torch with onnxruntime), manifest.json (validated), a NOTICE with
 the licence terms, and the bundle's entry in public/models/index.json.
@@ -22,13 +23,15 @@ import numpy as np
 import torch
 
 from . import bundle_parts, checkpoints
-from .manifest import BundleError, build_manifest, onnx_roles, sha256_file, validate_bundle, write_manifest
+from .int8_weights import round_module_weights
+from .manifest import MANIFEST_NAME, BundleError, build_manifest, onnx_roles, sha256_file, validate_bundle, write_manifest
 from .models.vq import MotionVQ
 from .paths import EXPORT_DIR, MODELS_DIR
 from .version import code_version
 INDEX_NAME = "index.json"
 NOTICE_NAME = "NOTICE"
 TEXT_ENCODER_JSON = "text_encoder.json"
+WEIGHTS = ("fp32", "int8")     # the config's "weights": how the graphs store the trained weights
 
 
 @dataclass
@@ -40,16 +43,27 @@ class Checkpoint:
     def step(self) -> int | None:
         return self.state.get("step")
 
-    def build(self, kind: str | tuple[str, ...]) -> torch.nn.Module:
-        """The model it records, which must be of `kind` (checkpoints.build)."""
+    def build(self, kind: str | tuple[str, ...], weights: str = "fp32") -> torch.nn.Module:
+        """The model it records, which must be of `kind` (checkpoints.build), its weights rounded to int8
+        where `weights` says so (the exported graphs then store them as int8)."""
         try:
-            return checkpoints.build(self.state, kind, self.path)
+            model = checkpoints.build(self.state, kind, self.path)
         except checkpoints.CheckpointError as err:
             raise BundleError(str(err)) from None
+        if weights == "int8":
+            round_module_weights(model)
+        return model
 
 
 def resolve(path: str | Path, base: Path = EXPORT_DIR) -> Path:
     return Path(os.path.normpath(base / path))  # absolute paths stay as given; no symlinks followed
+
+
+def weights_of(config: dict) -> str:
+    weights = config.get("weights", "fp32")
+    if weights not in WEIGHTS:
+        raise BundleError(f"bundle config: weights is one of {', '.join(WEIGHTS)}, not {weights!r}")
+    return weights
 
 
 def load_checkpoint(path: Path) -> Checkpoint:
@@ -74,7 +88,7 @@ def load_tokenizers(config: dict, allow_latest: bool) -> tuple[dict[str, MotionV
             raise BundleError(f"tokenizer {item['id']}: no checkpoint at {item['checkpoint']}"
                               + ("" if allow_latest else " (--allow-latest takes latest.pt)"))
         ckpt = load_checkpoint(path)
-        models[item["id"]] = ckpt.build(checkpoints.TOKENIZER)
+        models[item["id"]] = ckpt.build(checkpoints.TOKENIZER, weights_of(config))
         digests[item["id"]] = sha256_file(path)
         notes.append(_describe(f"tokenizer {item['id']}", ckpt))
     return models, notes, digests
@@ -109,12 +123,12 @@ def export_generators(config: dict, out_dir: Path, tokenizers: dict[str, MotionV
         tokenizer_sha = tokenizer_shas[item["tokenizer"]]
         if item["kind"] not in ("autoregressive", "masked"):
             raise BundleError(f"generator {item['id']}: unknown kind {item['kind']!r}")
-        model = ckpt.build(item["kind"])
+        model = ckpt.build(item["kind"], weights_of(config))
         _check_generator(item, ckpt, model, tokenizer, tokenizer_sha, text_hidden)
         length = None
         if length_path is not None:
             length_ckpt = load_checkpoint(length_path)
-            length = length_ckpt.build(checkpoints.LENGTH)
+            length = length_ckpt.build(checkpoints.LENGTH, weights_of(config))
             if length.config.max_tokens != model.config.max_tokens or length.config.text_dim != text_hidden:
                 raise BundleError(f"generator {item['id']}: length estimator max_tokens/text_dim do not match")
             notes.append(_describe(f"generator {item['id']} length estimator", length_ckpt))
@@ -207,6 +221,9 @@ def provenance(config: dict, notes: list[str]) -> dict:
     text = [p["notes"]] if p.get("notes") else []
     if p.get("source_url"):
         text.append(f"Data source: {p['source_url']}.")
+    if weights_of(config) == "int8":
+        text.append("Large weights are stored as int8 (weight-only, one scale per output channel; "
+                    "export/motionscribe/int8_weights.py), the values the generation results measure.")
     text.append(f"Written by export/motionscribe/bundle.py; see {NOTICE_NAME}. " + "; ".join(notes) + ".")
     out["notes"] = " ".join(text)
     return out
@@ -230,11 +247,24 @@ def build_bundle(config: dict, out_dir: str | Path, allow_latest: bool = False) 
         text_encoder=text_encoder, tokenizers=tokenizer_entries, generators=generators,
         metrics=collect_metrics(config.get("metrics")), provenance=provenance(config, notes + generator_notes))
     manifest = bundle_parts.round_floats(manifest)
+    manifest.update(_kept_understanding(out_dir))
     write_manifest(out_dir, manifest)
     text_licence = json.loads((text_dir / TEXT_ENCODER_JSON).read_text(encoding="utf-8")).get("licence")
     (out_dir / NOTICE_NAME).write_text(notice_text(config, text_encoder, text_licence), encoding="utf-8")
     _remove_stale_onnx(out_dir, manifest)
     return validate_bundle(out_dir)
+
+
+def _kept_understanding(out_dir: Path) -> dict:
+    """The previous manifest's `understanding` entry while its file is still the one it names: that file
+    (motionscribe.eval.understanding) depends on the text encoder and the data, not on the graphs rebuilt here."""
+    previous = out_dir / MANIFEST_NAME
+    if not previous.is_file():
+        return {}
+    entry = json.loads(previous.read_text(encoding="utf-8")).get("understanding")
+    if not entry or not (out_dir / entry["file"]).is_file() or sha256_file(out_dir / entry["file"]) != entry["sha256"]:
+        return {}
+    return {"understanding": entry}
 
 
 def _remove_stale_onnx(out_dir: Path, manifest: dict) -> None:

@@ -2,7 +2,8 @@
 check against torch on inputs of other sizes than the traced ones (so the dynamic axes are exercised).
 
 Each `export_*` writes single-file ONNX (opset 17, TorchScript exporter) and returns the manifest
-`onnx_file` entries (motionscribe.manifest.onnx_entry) of what it wrote.
+`onnx_file` entries (motionscribe.manifest.onnx_entry) of what it wrote. Weights a model holds rounded to int8
+(int8_weights.round_module_weights) are stored as int8 in the file; the values, and so the checks, are the same.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import onnxruntime as ort
 import torch
 from torch import nn
 
+from .int8_weights import store_rounded_initializers
 from .manifest import onnx_entry
 from .models.ar.transformer import ARStep, ARTextKV, ARTransformer
 from .models.length_estimator import LengthEstimator
@@ -71,13 +73,17 @@ def _export(module: nn.Module, args: tuple, path: Path, inputs: list[str], outpu
                           dynamic_axes=dynamic, opset_version=OPSET, do_constant_folding=True, dynamo=False)
         traced = module(*args)
     traced = [traced] if isinstance(traced, torch.Tensor) else list(traced)
-    _pin_static_output_dims(path, outputs, traced, dynamic)
+    model = onnx.load(str(path))
+    _pin_static_output_dims(model, path, outputs, traced, dynamic)
+    store_rounded_initializers(model)
+    onnx.checker.check_model(model)
+    onnx.save(model, str(path))
 
 
-def _pin_static_output_dims(path: Path, names: list[str], traced: list[torch.Tensor], dynamic: dict) -> None:
+def _pin_static_output_dims(model: onnx.ModelProto, path: Path, names: list[str], traced: list[torch.Tensor],
+                            dynamic: dict) -> None:
     """Shape inference loses some fixed sizes behind Reshape (they come out as generated names such as
     'Addlogits_dim_2'); write the traced size into every output dim that is not a declared dynamic axis."""
-    model = onnx.load(str(path))
     for value, name, tensor in zip(model.graph.output, names, traced):
         dims = value.type.tensor_type.shape.dim
         if len(dims) != tensor.dim():
@@ -87,8 +93,6 @@ def _pin_static_output_dims(path: Path, names: list[str], traced: list[torch.Ten
                 dim.dim_param = dynamic[name][axis]
             else:
                 dim.dim_value = int(tensor.shape[axis])
-    onnx.checker.check_model(model)
-    onnx.save(model, str(path))
 
 
 def check_parity(module: nn.Module, path: Path, feeds: dict, tolerance: float = TOLERANCE) -> list[np.ndarray]:

@@ -199,3 +199,17 @@ def test_the_bandai_bundle_config_is_non_commercial_and_default_only_with_genera
     for item in config["tokenizers"]:   # finished runs only (export/checkpoints/README.md), never latest.pt
         assert item["checkpoint"].endswith("/final.pt") and (EXPORT_DIR / item["checkpoint"]).is_file()
     assert (EXPORT_DIR / config["text_encoder"] / "text_encoder.json").is_file()
+
+
+def test_a_rebuild_keeps_the_understanding_entry_while_its_file_is_unchanged(workspace):
+    from motionscribe.manifest import sha256_file, write_manifest
+
+    out = workspace["out"]
+    manifest = build_bundle(workspace["config"], out)
+    (out / "understanding.json").write_text('{"kept": true}\n')
+    entry = {"file": "understanding.json", "sha256": sha256_file(out / "understanding.json"),
+             "bytes": (out / "understanding.json").stat().st_size}
+    write_manifest(out, {**manifest, "understanding": entry})
+    assert build_bundle(workspace["config"], out)["understanding"] == entry
+    (out / "understanding.json").write_text('{"kept": false}\n')          # changed since: not vouched for
+    assert "understanding" not in build_bundle(workspace["config"], out)

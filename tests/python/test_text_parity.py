@@ -11,7 +11,8 @@ import torch
 
 from motionscribe.checksum import sha256_file
 from motionscribe.paths import CONTRACTS_DIR
-from motionscribe.text.export import DEFAULT_BUNDLE, INT8_FILE, _symmetric_int8
+from motionscribe.int8_weights import symmetric_int8
+from motionscribe.text.export import DEFAULT_BUNDLE, INT8_FILE
 from motionscribe.text.goldens import load_goldens
 from motionscribe.text.minilm import SentenceEncoder
 
@@ -72,7 +73,7 @@ def test_bundle_entry_is_a_valid_manifest_text_encoder():
 
 def test_symmetric_int8_per_channel():
     weight = np.array([[1.0, -0.01], [-2.0, 0.02], [0.5, 0.0]], np.float32)
-    codes, scale = _symmetric_int8(weight, axis=1)
+    codes, scale = symmetric_int8(weight, axis=1)
     assert codes.dtype == np.int8 and scale.shape == (1, 2)
     assert codes[1, 0] == -127 and codes[1, 1] == 127  # each column uses its full range
     np.testing.assert_allclose(codes * scale, weight, atol=scale.max() / 2 + 1e-9)

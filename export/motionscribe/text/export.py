@@ -23,9 +23,10 @@ from pathlib import Path
 import numpy as np
 import onnx
 import torch
-from onnx import helper, numpy_helper
+from onnx import numpy_helper
 
 from motionscribe.checksum import sha256_file
+from motionscribe.int8_weights import prepend_nodes, store_int8, symmetric_int8
 from motionscribe.paths import MODELS_DIR, REPO_ROOT
 from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, load_encoder, model_dir
 
@@ -52,15 +53,6 @@ def export_fp32(path: Path) -> Path:
     return path
 
 
-def _symmetric_int8(weight: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
-    """int8 codes and float32 scales (broadcastable to weight) with one scale per slice along axis."""
-    reduce_axes = tuple(a for a in range(weight.ndim) if a != axis)
-    peak = np.abs(weight).max(axis=reduce_axes, keepdims=True)
-    scale = np.where(peak > 0, peak / 127.0, 1.0).astype(np.float32)
-    codes = np.clip(np.rint(weight / scale), -127, 127).astype(np.int8)
-    return codes, scale
-
-
 def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
     """Replace large MatMul weights (per output column) and Gather tables (per row) by int8 + Cast + Mul."""
     graph = model.graph
@@ -77,21 +69,10 @@ def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
         weight = numpy_helper.to_array(initializers[name])
         if weight.ndim != 2 or weight.size < MIN_QUANTISED_ELEMENTS or weight.dtype != np.float32:
             continue
-        codes, scale = _symmetric_int8(weight, axis)
-        graph.initializer.remove(initializers[name])
-        graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
-                                  numpy_helper.from_array(scale, f"{name}_scale")])
-        dequantise_nodes += [
-            helper.make_node("Cast", [f"{name}_int8"], [f"{name}_cast"], to=onnx.TensorProto.FLOAT, name=f"{name}_Cast"),
-            helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise"),
-        ]
-    # Dequantisation first keeps the node list topologically sorted.
-    nodes = dequantise_nodes + list(graph.node)
-    del graph.node[:]
-    graph.node.extend(nodes)
+        dequantise_nodes += store_int8(graph, name, *symmetric_int8(weight, axis))
+    prepend_nodes(graph, dequantise_nodes)
     onnx.checker.check_model(model)
     return model
-
 
 
 def _tokenizer_files(bundle_dir: Path) -> None:

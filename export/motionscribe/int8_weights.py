@@ -1,0 +1,107 @@
+"""Weight-only int8: how the browser's ONNX files store large weights, and the same rounding applied to torch
+modules so that an evaluation measures the weights the app runs.
+
+A weight is stored as int8 codes with one float32 scale per output channel (symmetric, scale = peak / 127,
+codes in [-127, 127]); the graph dequantises it with Cast + Mul on initializers, which onnxruntime (native and
+web) constant-folds at session creation. Inference then runs the plain fp32 graph, with no integer kernels,
+from a file about a quarter the size. Activations stay fp32.
+
+Two uses:
+- the text encoder (text/export.py) rounds and stores the fp32 MiniLM graph's weights directly;
+- a trained model is rounded in torch (round_module_weights) before its export, so evaluations and the
+  shipped graphs hold the same values; export then stores every initializer already on such a grid as int8
+  (store_rounded_initializers), which changes no value, so it is run on every export: a graph whose weights
+  were not rounded keeps them as they are.
+"""
+from __future__ import annotations
+
+import numpy as np
+import onnx
+import torch
+from onnx import helper, numpy_helper
+from torch import nn
+
+# Smaller weights (biases, norms, tiny tables) stay fp32: int8 would save little.
+MIN_ELEMENTS = 4096
+# Each module kind's output-channel axis in its torch weight.
+_OUTPUT_AXIS = {nn.Linear: 0, nn.Embedding: 0, nn.Conv1d: 0, nn.Conv2d: 0,
+                nn.ConvTranspose1d: 1, nn.ConvTranspose2d: 1}
+# A stored initializer reproduces its float values to this relative error (float rounding of the scale).
+STORED_RELATIVE_ERROR = 1e-6
+
+
+def symmetric_int8(weight: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """int8 codes and float32 scales (broadcastable to weight) with one scale per slice along axis."""
+    reduce_axes = tuple(a for a in range(weight.ndim) if a != axis)
+    peak = np.abs(weight).max(axis=reduce_axes, keepdims=True)
+    scale = np.where(peak > 0, peak / 127.0, 1.0).astype(np.float32)
+    codes = np.clip(np.rint(weight / scale), -127, 127).astype(np.int8)
+    return codes, scale
+
+
+def dequantise(codes: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """What the graph's Cast + Mul compute (float32)."""
+    return codes.astype(np.float32) * scale
+
+
+def round_module_weights(module: nn.Module, min_elements: int | None = None) -> int:
+    """Round, in place, every Linear / Embedding / Conv / ConvTranspose weight of at least min_elements
+    (default MIN_ELEMENTS) to its int8 values (per output channel); returns how many weights were rounded."""
+    min_elements = MIN_ELEMENTS if min_elements is None else min_elements
+    rounded = 0
+    for sub in module.modules():
+        axis = _OUTPUT_AXIS.get(type(sub))
+        weight = getattr(sub, "weight", None)
+        if axis is None or weight is None or weight.numel() < min_elements:
+            continue
+        values = weight.detach().cpu().numpy()
+        with torch.no_grad():
+            weight.copy_(torch.from_numpy(dequantise(*symmetric_int8(values, axis))))
+        rounded += 1
+    return rounded
+
+
+def store_int8(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> list[onnx.NodeProto]:
+    """Replace initializer `name` by its int8 codes and scales; returns the Cast + Mul nodes that rebuild it
+    under its old name (the caller puts them before the nodes that read it)."""
+    old = next(init for init in graph.initializer if init.name == name)
+    graph.initializer.remove(old)
+    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
+                              numpy_helper.from_array(scale, f"{name}_scale")])
+    return [helper.make_node("Cast", [f"{name}_int8"], [f"{name}_cast"], to=onnx.TensorProto.FLOAT, name=f"{name}_Cast"),
+            helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise")]
+
+
+def prepend_nodes(graph: onnx.GraphProto, nodes: list[onnx.NodeProto]) -> None:
+    """Dequantisation first keeps the node list topologically sorted."""
+    kept = list(graph.node)
+    del graph.node[:]
+    graph.node.extend(nodes + kept)
+
+
+def _grid_axis(values: np.ndarray) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(axis, codes, scale) when values already are symmetric int8 values along one axis, else None."""
+    for axis in range(values.ndim):
+        codes, scale = symmetric_int8(values, axis)
+        rebuilt = dequantise(codes, scale)
+        if np.all(np.abs(rebuilt - values) <= STORED_RELATIVE_ERROR * np.abs(values)):
+            return axis, codes, scale
+    return None
+
+
+def store_rounded_initializers(model: onnx.ModelProto, min_elements: int | None = None) -> int:
+    """Store as int8 every float32 initializer (2-D or more, at least min_elements, default MIN_ELEMENTS) whose
+    values lie on a per-channel int8 grid (round_module_weights' output, transposed or not by the exporter);
+    returns how many."""
+    min_elements = MIN_ELEMENTS if min_elements is None else min_elements
+    graph = model.graph
+    nodes = []
+    for init in list(graph.initializer):
+        if init.data_type != onnx.TensorProto.FLOAT or len(init.dims) < 2 or np.prod(init.dims) < min_elements:
+            continue
+        found = _grid_axis(numpy_helper.to_array(init))
+        if found is not None:
+            nodes += store_int8(graph, init.name, found[1], found[2])
+    if nodes:
+        prepend_nodes(graph, nodes)
+    return len(nodes) // 2

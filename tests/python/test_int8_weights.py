@@ -1,0 +1,110 @@
+"""Weight-only int8 (motionscribe.int8_weights): torch rounding, lossless storage in exported graphs, and a
+bundle built with "weights": "int8" holding exactly the rounded model."""
+import numpy as np
+import onnx
+import pytest
+import torch
+from torch import nn
+
+from motionscribe import int8_weights, onnx_export
+from motionscribe.bundle import BundleError, build_bundle
+from motionscribe.checkpoints import load_tokenizer
+from motionscribe.int8_weights import round_module_weights, store_rounded_initializers, symmetric_int8
+from test_bundle import workspace  # noqa: F401  (the tiny trained-bundle fixture)
+
+torch.set_num_threads(1)
+
+
+def _net(seed=0):
+    torch.manual_seed(seed)
+    return nn.Sequential(nn.Linear(96, 128), nn.GELU(), nn.Linear(128, 64), nn.LayerNorm(64)).eval()
+
+
+def _channel_codes(weight: np.ndarray, axis: int) -> np.ndarray:
+    codes, scale = symmetric_int8(weight, axis)
+    return codes.astype(np.float32) * scale
+
+
+def test_rounding_puts_each_output_channel_on_its_int8_grid_and_is_idempotent():
+    torch.manual_seed(1)
+    net = nn.ModuleDict({"linear": nn.Linear(80, 96), "conv": nn.Conv2d(16, 32, 3),
+                         "up": nn.ConvTranspose2d(32, 24, (4, 3)), "small": nn.Linear(8, 8)})
+    before = {k: m.weight.detach().clone() for k, m in net.items()}
+    assert round_module_weights(net) == 3                          # "small" (64 weights) stays fp32
+    assert torch.equal(net["small"].weight, before["small"])
+    for key, axis in (("linear", 0), ("conv", 0), ("up", 1)):
+        weight = net[key].weight.detach().numpy()
+        assert not np.array_equal(weight, before[key].numpy())
+        np.testing.assert_array_equal(weight, _channel_codes(weight, axis))   # already on the grid
+        moved = np.abs(weight - before[key].numpy()).max()
+        assert 0 < moved <= np.abs(before[key].numpy()).max() / 127 / 2 + 1e-7  # half a step at most
+        # each output channel has at most 255 distinct values, its peak at code +-127
+        channel = np.moveaxis(weight, axis, 0)[0]
+        assert len(np.unique(channel)) <= 255
+    again = {k: m.weight.detach().clone() for k, m in net.items()}
+    round_module_weights(net)
+    assert all(torch.equal(net[k].weight, again[k]) for k in net)
+
+
+def _export(net, path):
+    torch.onnx.export(net, (torch.zeros(2, 96),), str(path), input_names=["x"], output_names=["y"],
+                      dynamic_axes={"x": {0: "B"}, "y": {0: "B"}}, opset_version=17, dynamo=False)
+    return onnx.load(str(path))
+
+
+def test_storing_changes_no_value_and_leaves_unrounded_graphs_alone(tmp_path):
+    x = np.random.default_rng(0).normal(0, 1, (5, 96)).astype(np.float32)
+
+    plain = _export(_net(), tmp_path / "plain.onnx")
+    assert store_rounded_initializers(plain) == 0                  # float weights are not on any grid
+
+    net = _net()
+    round_module_weights(net)
+    model = _export(net, tmp_path / "rounded.onnx")
+    assert store_rounded_initializers(model) == 2
+    onnx.checker.check_model(model)
+    kinds = {init.name: init.data_type for init in model.graph.initializer}
+    assert sum(t == onnx.TensorProto.INT8 for t in kinds.values()) == 2
+    onnx.save(model, str(tmp_path / "stored.onnx"))
+    assert (tmp_path / "stored.onnx").stat().st_size < (tmp_path / "rounded.onnx").stat().st_size / 3
+    (want,) = onnx_export.session(tmp_path / "rounded.onnx").run(None, {"x": x})
+    (got,) = onnx_export.session(tmp_path / "stored.onnx").run(None, {"x": x})
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+    with torch.no_grad():
+        np.testing.assert_allclose(got, net(torch.from_numpy(x)).numpy(), rtol=0, atol=1e-4)
+
+
+def test_a_grid_found_on_a_transposed_weight_reproduces_it():
+    net = _net()
+    round_module_weights(net)
+    weight_t = net[0].weight.detach().numpy().T.copy()              # what a MatMul initializer holds
+    axis, codes, scale = int8_weights._grid_axis(weight_t)
+    assert axis == 1 and codes.dtype == np.int8
+    np.testing.assert_allclose(int8_weights.dequantise(codes, scale), weight_t,
+                               rtol=int8_weights.STORED_RELATIVE_ERROR, atol=0)
+
+
+def test_an_int8_bundle_stores_int8_and_decodes_as_the_rounded_tokenizer(workspace, monkeypatch):
+    ws = workspace
+    monkeypatch.setattr(int8_weights, "MIN_ELEMENTS", 1000)       # the tiny tokenizer's convs hold 1-3k weights
+    fp32 = build_bundle(ws["config"], ws["out"])
+    fp32_bytes = {t["id"]: t["decoder"]["bytes"] for t in fp32["tokenizers"]}
+    int8_out = ws["out"].parent / "tiny_int8"
+    manifest = build_bundle({**ws["config"], "weights": "int8"}, int8_out)
+    assert "stored as int8" in manifest["provenance"]["notes"]
+    entry = next(t for t in manifest["tokenizers"] if t["id"] == "conv2d")
+    assert entry["decoder"]["bytes"] < fp32_bytes["conv2d"] / 2
+    graph = onnx.load(str(int8_out / entry["decoder"]["file"])).graph
+    assert any(init.data_type == onnx.TensorProto.INT8 for init in graph.initializer)
+
+    vq, _ = load_tokenizer(ws["config"]["tokenizers"][0]["checkpoint"])
+    assert round_module_weights(vq) > 0
+    shape = (2, 5) if entry["columns"] == 1 else (2, 5, entry["columns"])
+    tokens = np.random.default_rng(3).integers(0, entry["codebook_size"], shape).astype(np.int64)
+    (got,) = onnx_export.session(int8_out / entry["decoder"]["file"]).run(None, {"tokens": tokens})
+    with torch.no_grad():
+        want = vq.decode(torch.from_numpy(tokens)).numpy()
+    np.testing.assert_allclose(got, want, atol=1e-4, rtol=0)
+
+    with pytest.raises(BundleError, match="weights is one of fp32, int8"):
+        build_bundle({**ws["config"], "weights": "int4"}, int8_out)
