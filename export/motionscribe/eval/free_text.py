@@ -44,7 +44,7 @@ from ..version import code_version
 from .bones import BoneCheck
 from .data import DEFAULT_DATA_DIR, load_split
 from .generation import text_features
-from .generation_rows import MissingInput, build_row, describe
+from .generation_rows import MissingInput, build_row, describe, row_specs
 from .generators import with_duration
 from .paraphrase import ContentClassifier, ParaphraseSet, canonical_caption, summarise
 from .protocol import write_results
@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
     nearest, menu = conditioning_texts(sets, styled_prompts, styled_clips, bank, text, args.data)
 
     rows = []
-    for key, spec in config["rows"].items():
+    for key, spec in row_specs(config).items():
         if spec["kind"] not in ("autoregressive", "masked", "retrieval") or (args.rows and key not in args.rows):
             continue
         try:
@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> None:
         rows.append(entry)
 
     round_trips = {}
-    for key, spec in config["rows"].items():
+    for key, spec in row_specs(config).items():
         if spec["kind"] == "reconstruction":
             row = build_row(key, spec, text=text, data=args.data, batch_size=batch_size)
             round_trips[spec.get("title", key)] = bones.summary([row.transform(c.motion) for c in test],

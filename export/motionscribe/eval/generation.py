@@ -31,7 +31,7 @@ from ..train.textcache import TextCache, cache_dir
 from ..train.tokens import MAX_FRAMES
 from .data import DEFAULT_DATA_DIR, load_split
 from .durations import SHORT_SECONDS, auto_duration_row, dataset_shortest, duration_summary
-from .generation_rows import MissingInput, Row, build_row, describe, relative, resolve
+from .generation_rows import MissingInput, Row, build_row, describe, relative, resolve, row_specs
 from .generators import frames_to_tokens, with_duration
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
 from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
@@ -164,7 +164,7 @@ def run(config: dict, *, data: Path, evaluator, out: Path, table: Path | None, r
     first_captions = [captions[0] for captions in test.captions]
 
     results, skipped = [], {}
-    for key, spec in config["rows"].items():
+    for key, spec in row_specs(config).items():
         if rows and key not in rows:
             continue
         try:
@@ -257,7 +257,7 @@ def estimate(config: dict, *, data: Path, rows: list[str] | None, random_init: b
     report = {"threads": torch.get_num_threads(), "batch_size": batch_size, "cpu": cpu_name(),
               "tokens_per_motion": tokens,
               "planned_generations_per_generator": planned, "rows": {}}
-    for key, spec in config["rows"].items():
+    for key, spec in row_specs(config).items():
         if (rows and key not in rows) or spec["kind"] in ("real", "retrieval", "reconstruction"):
             continue
         row = build_row(key, spec, text=text, data=data, batch_size=batch_size, random_init=random_init)

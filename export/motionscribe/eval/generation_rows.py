@@ -10,6 +10,7 @@ from typing import Callable
 from ..batched_sampling import ARSampler, MaskedSampler
 from ..checkpoints import candidates, check_pair, load_ar, load_length_estimator, load_masked, load_tokenizer, trained_on
 from ..checksum import sha256_file
+from ..int8_weights import round_module_weights
 from ..models import config_path
 from ..paths import EXPORT_DIR, repo_relative as relative
 from ..sampling import SamplerSettings
@@ -43,6 +44,21 @@ class Row:
 
 
 # --- building rows ----------------------------------------------------------------------------------------
+
+def row_specs(config: dict) -> dict[str, dict]:
+    """The config's rows, a row {"like": key, ...} being that row's entry with its own keys on top (the
+    int8 rows: the shipped generator's entry, its weights rounded as the bundle stores them)."""
+    rows = config["rows"]
+    specs = {}
+    for key, spec in rows.items():
+        if "like" in spec:
+            base = rows.get(spec["like"])
+            if base is None or "like" in base:
+                raise SystemExit(f"{key}: like {spec['like']!r} names no plain row of the config")
+            spec = {**base, **{k: v for k, v in spec.items() if k != "like"}}
+        specs[key] = spec
+    return specs
+
 
 def _existing(spec: dict, keys: tuple[str, ...]) -> dict[str, Path]:
     paths = {k: resolve(spec[k]) for k in keys if spec.get(k)}
@@ -130,6 +146,13 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         lengths = load_length_estimator(paths["length_estimator"])[0] if with_lengths else None
         paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_on(state))
         tokenizer, tok_state = load_tokenizer(paths["tokenizer"])
+    weights = spec.get("weights", "fp32")
+    if weights not in ("fp32", "int8"):
+        raise SystemExit(f"{key}: weights is fp32 or int8, not {weights!r}")
+    if weights == "int8":                         # what a bundle built with "weights": "int8" ships
+        for part in (model, tokenizer, lengths):
+            if part is not None:
+                round_module_weights(part)
     tokenizer_path = paths.get("tokenizer", Path(spec["tokenizer"]))
     sha = sha256_file(tokenizer_path) if check_sha and state else None
     check_pair(tokenizer, state or model, kind=kind, tokenizer_sha256=sha, generator_name=key,
@@ -138,7 +161,7 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         sampler = ARSampler(model, settings, spec.get("step", "text_cached"), lengths)
     else:
         sampler = MaskedSampler(model, settings, lengths)
-    info = _generator_info(spec, paths, state, model, tok_state, settings)
+    info = {**_generator_info(spec, paths, state, model, tok_state, settings), "weights": weights}
     if lengths is not None:
         info["length_estimator"] = relative(paths.get("length_estimator", Path("random-init")))
     generate = TokenGenerator(sampler, tokenizer, text, model.config.max_tokens, batch_size,
@@ -165,7 +188,8 @@ def describe(row: Row) -> str:
     duration = ("the real motion's length in tokens" if info["duration"] == "fixed"
                 else "automatic duration")
     return (f"`{info['checkpoint']}` (step {info['step']}, {info['parameters'] / 1e6:.2f} M parameters) over "
-            f"`{info['tokenizer']}` tokens (step {info['tokenizer_step']}); {duration}; {', '.join(parts)}")
+            f"`{info['tokenizer']}` tokens (step {info['tokenizer_step']}); {duration}; {', '.join(parts)}"
+            + ("; weights rounded to int8 as the bundle stores them" if info.get("weights") == "int8" else ""))
 
 
 # --- measuring --------------------------------------------------------------------------------------------
