@@ -108,3 +108,17 @@ def test_an_int8_bundle_stores_int8_and_decodes_as_the_rounded_tokenizer(workspa
 
     with pytest.raises(BundleError, match="weights is one of fp32, int8"):
         build_bundle({**ws["config"], "weights": "int4"}, int8_out)
+
+
+def test_four_bit_blocks_hold_sixteen_levels_per_block_within_half_a_step():
+    from motionscribe.eval.text_bits import symmetric_4bit_blocks
+
+    weight = np.random.default_rng(4).normal(0, 1, (6, 64)).astype(np.float32)
+    rounded = symmetric_4bit_blocks(weight, block=32)
+    for row in range(6):
+        for start in (0, 32):
+            block, original = rounded[row, start:start + 32], weight[row, start:start + 32]
+            step = np.abs(original).max() / 7
+            assert len(np.unique(block)) <= 16
+            assert np.abs(block - original).max() <= step / 2 + 1e-6
+            np.testing.assert_allclose(np.abs(block).max(), np.abs(original).max(), rtol=1e-6)
