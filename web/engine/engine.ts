@@ -70,17 +70,20 @@ export class Engine {
     onProgress({ stage: 'manifest', done: 1, total: 1 });
     const files = new BundleReader(manifest, manifestLocation, loader, cache);
     const engine = new Engine(manifest, manifestLocation, files, onProgress);
-    // Asked for smallest first (the largest, the text encoder, last), as reads from the cache are served in turn.
+    // The text encoder asked for first (its tokenizer's small files just before it): its graph is the largest read and
+    // the longest session to make, so the generator's graphs, read meanwhile, are made beside it rather than before it.
+    const textModel = timed('text encoder', async () => {
+      const spec = manifest.text_encoder;
+      const tokenizerFiles = engine.readTokenizerFiles();
+      const bytes = engine.readFile(spec.onnx.file);
+      const onnx = bytes.then((b) => ({ bytes: b, checked: files.fromCache(b) }));
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), onnx, tokenizerFiles);
+      files.keep(spec.onnx.file, await bytes);
+    });
     const chosen = manifest.generators.find((g) => g.id === options.generator) ?? manifest.generators.at(0);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
     const models = timed<unknown>('generator', () => (chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id)));
     const understanding = timed('understanding', () => loadUnderstanding(manifest, manifestLocation, files.asLoader())).then((u) => { engine.understanding = u; });
-    const textModel = timed('text encoder', async () => {
-      const spec = manifest.text_encoder;
-      const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
-      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles, files.fromCache(bytes));
-      files.keep(spec.onnx.file, bytes);
-    });
     await Promise.all([textModel, understanding, models]);
     return engine;
   }
