@@ -4,7 +4,8 @@
 // the engine measured (web/engine/phases.ts: `motionscribe:*` User Timing measures in the page and the engine
 // worker, and the worker's fetches of ORT's WASM files), as start and duration in ms since navigation. MODELS picks
 // the bundle (bandai), BENCH_RUNS the number of profiles (3), VISIT_PHASES_OUT a JSON file to write them to.
-// VISIT_BASELINE_URL (the origin of another build served the same way) is measured too, run for run in turn.
+// VISIT_BASELINE_URL (the origin of another build served the same way, or several, comma-separated, with
+// BENCH_BASELINE_LABEL naming them alike) is measured too, run for run in turn.
 import { writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { expect, test, type Browser, type Page } from '@playwright/test';
@@ -20,8 +21,12 @@ async function phasesOf(page: Page): Promise<Phase[]> {
     entries: [
       ...performance.getEntriesByType('measure').filter((e) => e.name.startsWith('motionscribe:'))
         .map((e) => ({ name: e.name.slice('motionscribe:'.length), start: e.startTime, duration: e.duration })),
-      ...performance.getEntriesByType('resource').filter((e) => /\/ort\/[^/]+$/.test(e.name))
-        .map((e) => ({ name: `fetch ${new URL(e.name).pathname}`, start: e.startTime, duration: e.duration })),
+      ...performance.getEntriesByType('resource').filter((e) => /\/(ort|assets)\/[^/]+$/.test(e.name))
+        .map((e) => ({ name: `fetch ${new URL(e.name).pathname.replace(/-[\w-]{8}\.js$/, '.js')}`, start: e.startTime, duration: e.duration })),
+      ...(performance.getEntriesByType('navigation') as PerformanceNavigationTiming[]).flatMap((e) => [
+        { name: 'document', start: 0, duration: e.responseEnd },
+        { name: 'DOMContentLoaded', start: 0, duration: e.domContentLoadedEventEnd },
+      ]),
     ],
   });
   const pageSide = await page.evaluate(collect);
@@ -101,17 +106,20 @@ test('visit phases: cold, second and third visit, each phase of loading timed (B
   const baselineURL = process.env.VISIT_BASELINE_URL;
   const loadBefore = os.loadavg()[0];
   const measured: Run[] = [];
-  const baseline: Run[] = [];
+  // Several baselines: comma-separated origins (and labels).
+  const baselineURLs = baselineURL ? baselineURL.split(',') : [];
+  const baselineLabels = (process.env.BENCH_BASELINE_LABEL ?? '').split(',');
+  const baselines: Run[][] = baselineURLs.map(() => []);
   for (let i = 0; i < runsWanted; i++) {
-    if (baselineURL) baseline.push(await measureRun(browser, baselineURL, bundle));
+    for (const [k, url] of baselineURLs.entries()) baselines[k].push(await measureRun(browser, url, bundle));
     measured.push(await measureRun(browser, baseURL!, bundle));
   }
   const host = { cpus: os.cpus().length, load_1min_before: loadBefore, load_1min_after: os.loadavg()[0] };
   console.log(`host: ${JSON.stringify(host)}; chromium ${browser.version()}; bundle ${bundle}`);
-  if (baselineURL) console.log(report(`baseline ${process.env.BENCH_BASELINE_LABEL ?? baselineURL}`, baseline));
+  for (const [k, runs] of baselines.entries()) console.log(report(`baseline ${baselineLabels[k] || baselineURLs[k]}`, runs));
   console.log(report(process.env.BENCH_LABEL ?? 'this checkout', measured));
   if (process.env.VISIT_PHASES_OUT) {
-    writeFileSync(process.env.VISIT_PHASES_OUT, `${JSON.stringify({ host, bundle, chromium: browser.version(), measured, baseline }, null, 1)}\n`);
+    writeFileSync(process.env.VISIT_PHASES_OUT, `${JSON.stringify({ host, bundle, chromium: browser.version(), measured, baselines: baselines.map((runs, k) => ({ url: baselineURLs[k], label: baselineLabels[k], runs })) }, null, 1)}\n`);
   }
   expect(measured.length).toBe(runsWanted);
 });
