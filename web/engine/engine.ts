@@ -17,7 +17,6 @@ import { BundleReader, loadManifest } from './manifestLoader';
 import { NO_GENERATOR_MESSAGE } from './messages';
 import { timed } from './phases';
 import { firstMissingJoint, mpjpe, trimFrames, unitsToPixels } from './reconstruct';
-import { startRuntime } from './runtimeStart';
 import { mulberry32, type Rng } from './sampling';
 import { checkSampling, resolveSampling, type ResolvedSampling } from './samplingSettings';
 import { configureRuntime, createSession, type RuntimeOptions, type ort } from './session';
@@ -63,27 +62,22 @@ export class Engine {
     const cache = options.cache ?? null;
     const onProgress = options.onProgress ?? (() => {});
     configureRuntime(options.runtime);
-    // The runtime's start (its WASM compiled, its threads up) runs beside the manifest's fetch and the files' reads.
-    void startRuntime();
     onProgress({ stage: 'manifest', done: 0, total: 1 });
     const manifest = await loadManifest(manifestLocation, loader, cache);
     onProgress({ stage: 'manifest', done: 1, total: 1 });
     const files = new BundleReader(manifest, manifestLocation, loader, cache);
     const engine = new Engine(manifest, manifestLocation, files, onProgress);
-    // The text encoder asked for first (its tokenizer's small files just before it): its graph is the largest read and
-    // the longest session to make, so the generator's graphs, read meanwhile, are made beside it rather than before it.
-    const textModel = timed('text encoder', async () => {
-      const spec = manifest.text_encoder;
-      const tokenizerFiles = engine.readTokenizerFiles();
-      const bytes = engine.readFile(spec.onnx.file);
-      const onnx = bytes.then((b) => ({ bytes: b, checked: files.fromCache(b) }));
-      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), onnx, tokenizerFiles);
-      files.keep(spec.onnx.file, await bytes);
-    });
+    // Asked for smallest first (the largest, the text encoder, last), as reads from the cache are served in turn.
     const chosen = manifest.generators.find((g) => g.id === options.generator) ?? manifest.generators.at(0);
     // A bundle of tokenizers only (no generator yet) still reconstructs motions.
     const models = timed<unknown>('generator', () => (chosen ? engine.generator(chosen.id) : engine.tokenizer(manifest.tokenizers[0].id)));
     const understanding = timed('understanding', () => loadUnderstanding(manifest, manifestLocation, files.asLoader())).then((u) => { engine.understanding = u; });
+    const textModel = timed('text encoder', async () => {
+      const spec = manifest.text_encoder;
+      const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles, files.fromCache(bytes));
+      files.keep(spec.onnx.file, bytes);
+    });
     await Promise.all([textModel, understanding, models]);
     return engine;
   }
@@ -144,7 +138,7 @@ export class Engine {
       const role = `generator "${spec.id}"`;
       pending = (async (): Promise<Generator> => {
         // Its graphs and its tokenizer's decoder side by side, each session made as soon as its bytes are in; the
-        // small length estimator asked for first, so one session is made while the bigger reads go on.
+        // small length estimator asked for first, so the runtime starts (on the first session) before the big reads end.
         const lengthEstimator = spec.length_estimator
           ? this.session(spec.length_estimator, `${role} length estimator`, LENGTH_ESTIMATOR_IO).then((s) => new LengthEstimator(s, spec.id))
           : Promise.resolve(null);

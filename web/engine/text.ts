@@ -117,17 +117,16 @@ export class TextEncoderModel {
   ) {}
 
   /**
-   * `tokenizerFiles`: the tokenizer folder's files by name (loadTextTokenizer), and `onnx` the graph's bytes, each as it
-   * is read: the tokenizer is built as soon as its small files are in, while the graph is still being read. `checked`:
-   * the graph's bytes came from the cache under the manifest's sha256, so they are not hashed again (createSession).
+   * `tokenizerFiles`: the tokenizer folder's files by name, already read (loadTextTokenizer). `checked`: the graph's
+   * bytes came from the cache under the manifest's sha256, so they are not hashed again (createSession).
    */
-  static async create(manifest: Manifest, bundleFolder: string, onnx: Promise<{ bytes: Uint8Array; checked: boolean }>,
-    tokenizerFiles: Promise<ReadonlyMap<string, Uint8Array>>): Promise<TextEncoderModel> {
+  static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array,
+    tokenizerFiles?: ReadonlyMap<string, Uint8Array>, checked = false): Promise<TextEncoderModel> {
     const spec = manifest.text_encoder;
     const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
-      tokenizerFiles.then((files) => timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, files))),
-      onnx.then(({ bytes, checked }) => createSession(bytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO, checked)),
+      timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, tokenizerFiles)),
+      createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO, checked),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);
   }
