@@ -9,6 +9,7 @@ import torch
 
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import editing as study
+from motionscribe.eval import motion_views as views
 from motionscribe.eval.editing_tables import editing_markdown
 from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.paths import MODELS_DIR
@@ -78,32 +79,32 @@ def test_the_study_runs_on_the_fixture_bundle(world):
 def test_change_by_distance_counts_frames_from_the_span():
     change = np.zeros((12, 18))
     change[3, 4], change[9, 0], change[5, 1] = 0.5, 0.2, 9.0      # frame 5 is inside the span [4, 8)
-    assert study.by_distance(change, 4, 8) == {1: 0.5, 2: 0.2, 3: 0.0, 4: 0.0}
+    assert views.by_distance(change, 4, 8) == {1: 0.5, 2: 0.2, 3: 0.0, 4: 0.0}
 
 
 def test_window_statistics_see_a_jump():
     still = np.zeros((20, 18, 2))
     jump = still.copy()
     jump[10:] += 1.0
-    assert study.window_stats(still, 2, 18) == (0.0, 0.0)
-    speed, accel = study.window_stats(jump, 2, 18)
+    assert views.window_stats(still, 2, 18) == (0.0, 0.0)
+    speed, accel = views.window_stats(jump, 2, 18)
     assert speed == pytest.approx(math.sqrt(2)) and accel == pytest.approx(math.sqrt(2))
-    assert study.sliding_window_stats(jump, 16).shape == (5, 2)
-    assert study.sliding_window_stats(jump, 30).shape == (0, 2)
+    assert views.sliding_window_stats(jump, 16).shape == (5, 2)
+    assert views.sliding_window_stats(jump, 30).shape == (0, 2)
 
 
 def test_part_views_freeze_the_other_part():
     rng = np.random.default_rng(1)
     motion = rng.normal(size=(6, 18, 2)).astype(np.float32)
     neutral = rng.normal(size=(18, 2)).astype(np.float32)
-    arms = study.arms_view(motion, neutral)
-    others = [j for j in range(18) if j not in study.ARM_JOINTS]
+    arms = views.arms_view(motion, neutral)
+    others = [j for j in range(18) if j not in views.ARM_JOINTS]
     assert np.allclose(arms[:, others], neutral[others])                    # the body stands still
     neck = JOINTS.index("neck")
-    assert np.allclose(arms[:, study.ARM_JOINTS] - arms[:, neck: neck + 1],
-                       motion[:, study.ARM_JOINTS] - motion[:, neck: neck + 1], atol=1e-6)
-    legs = study.legs_view(motion, neutral)
-    hands = [j for pair in study.SHOULDERS.values() for j in pair]
+    assert np.allclose(arms[:, views.ARM_JOINTS] - arms[:, neck: neck + 1],
+                       motion[:, views.ARM_JOINTS] - motion[:, neck: neck + 1], atol=1e-6)
+    legs = views.legs_view(motion, neutral)
+    hands = [j for pair in views.SHOULDERS.values() for j in pair]
     kept = [j for j in range(18) if j not in hands]
     assert np.array_equal(legs[:, kept], motion[:, kept])
     wrist, shoulder = JOINTS.index("left_wrist"), JOINTS.index("left_shoulder")
