@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from motionscribe import goldens
+from motionscribe import editing_goldens, goldens
 from motionscribe.api import Bundle
 from motionscribe.editing_bundle import Segment
 from motionscribe.manifest import sha256_file
@@ -26,7 +26,7 @@ def bundle():
 
 def test_editing_goldens_are_current():
     assert GOLDEN["manifest_sha256"] == sha256_file(MODELS_DIR / "fixtures" / "manifest.json")
-    assert_close_json(GOLDEN, goldens.build_editing_goldens(MODELS_DIR / "fixtures"))
+    assert_close_json(GOLDEN, editing_goldens.build_editing_goldens(MODELS_DIR / "fixtures"))
 
 
 def test_goldens_cover_the_contract_cases():
