@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .goldens import FORMAT_VERSION, GENERATIONS, GOLDEN_CAPTION, settings_json, tensor_json
+from .golden_io import FORMAT_VERSION, GENERATIONS, GOLDEN_CAPTION, settings_json, tensor_json
 from .paths import REPO_ROOT
 
 # (name, request, seed, settings overrides): request {"prompt", "seconds"} is split by the chain rule,

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from . import bundle_parts, editing_goldens, goldens, onnx_export
+from . import bundle_parts, editing_goldens, golden_io, goldens, onnx_export
 from .manifest import build_manifest, validate_bundle, write_manifest
 from .models import config_path
 from .models.ar.transformer import ARConfig, ARTransformer
@@ -110,8 +110,8 @@ def build_fixture_bundle(out_dir: str | Path = DEFAULT_OUT, seed: int = 0, golde
     write_manifest(out_dir, manifest)
     validate_bundle(out_dir)
     if golden_dir is not None:
-        goldens.write_json(golden_dir / "fixture_bundle.json", goldens.build_bundle_goldens(out_dir))
-        goldens.write_json(golden_dir / "fixture_editing.json", editing_goldens.build_editing_goldens(out_dir))
+        golden_io.write_json(golden_dir / "fixture_bundle.json", goldens.build_bundle_goldens(out_dir))
+        golden_io.write_json(golden_dir / "fixture_editing.json", editing_goldens.build_editing_goldens(out_dir))
     return manifest
 
 

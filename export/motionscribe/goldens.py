@@ -9,45 +9,15 @@ without ONNX; `fixture_bundle.json` pins the fixture bundle's graphs and full ge
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from . import sampling, step_functions
+from .editing_goldens import build_editing_goldens, editing_golden_name
+from .golden_io import FORMAT_VERSION, GENERATIONS, GOLDEN_CAPTION, GOLDEN_DIR, settings_json, tensor_json, write_json
 from .paths import REPO_ROOT
 from .sampling import Mulberry32, SamplerSettings
-
-GOLDEN_DIR = REPO_ROOT / "tests" / "fixtures" / "golden"
-FORMAT_VERSION = 1
-
-
-def tensor_json(array) -> dict:
-    """{"dtype", "shape", "data"}: data flat, row-major; float32 values written as exact float64 decimals."""
-    array = np.asarray(array)
-    if array.dtype == np.float32 or array.dtype == np.float64:
-        array = array.astype(np.float32)
-        data = [float(v) for v in array.reshape(-1)]
-        dtype = "float32"
-    elif array.dtype.kind in "iub":
-        data = [int(v) for v in array.reshape(-1)]
-        dtype = "int64"
-    else:
-        raise TypeError(f"unsupported dtype {array.dtype}")
-    return {"dtype": dtype, "shape": list(array.shape), "data": data}
-
-
-def tensor_from_json(obj: dict) -> np.ndarray:
-    dtype = np.float32 if obj["dtype"] == "float32" else np.int64
-    return np.asarray(obj["data"], dtype=dtype).reshape(obj["shape"])
-
-
-def settings_json(s: SamplerSettings, masked: bool = False) -> dict:
-    out = {"temperature": s.temperature, "top_k": s.top_k, "top_p": s.top_p, "guidance_scale": s.guidance_scale}
-    if masked:
-        out["steps"] = s.steps
-    return out
-
 
 def _f32(values) -> list[float]:
     return [float(v) for v in np.asarray(values, dtype=np.float32).reshape(-1)]
@@ -196,22 +166,6 @@ def build_sampling_goldens() -> dict:
 
 # --- fixture_bundle.json --------------------------------------------------------------------------------
 
-GOLDEN_CAPTION = "a person walks forward, then waves with the right hand"
-# Seeded generations per generator kind: (seed, settings overrides, n_tokens or None), run for every
-# generator of that kind in the bundle, in manifest order.
-GENERATIONS = {
-    "autoregressive": [
-        (1234, {}, None),
-        (99, {"temperature": 0.8, "top_k": 10, "top_p": 1.0, "guidance_scale": 1.0}, 12),
-        (7, {"temperature": 0.0}, 6),
-    ],
-    "masked": [
-        (4321, {}, 12),
-        (8, {"temperature": 0.7, "top_k": 8, "top_p": 0.9, "guidance_scale": 3.0, "steps": 6}, 9),
-    ],
-}
-
-
 def _generation(bundle, text, gen_id: str, seed: int, overrides: dict, n_tokens: int | None, kept=None,
                 editable=None) -> dict:
     gen = bundle.generator(gen_id)
@@ -300,12 +254,6 @@ def build_bundle_goldens(bundle_dir: str | Path) -> dict:
             "generations": generations}
 
 
-def write_json(path: Path, obj: dict) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(obj, separators=(",", ":")) + "\n", encoding="utf-8")
-    return path
-
-
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=GOLDEN_DIR)
@@ -316,8 +264,6 @@ def main(argv=None) -> None:
     print(write_json(args.out / "sampling.json", build_sampling_goldens()))
     if args.bundle is not None:
         print(write_json(args.out / args.golden_name, build_bundle_goldens(args.bundle)))
-        from .editing_goldens import build_editing_goldens, editing_golden_name
-
         print(write_json(args.out / editing_golden_name(args.golden_name), build_editing_goldens(args.bundle)))
 
 

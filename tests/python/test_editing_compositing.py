@@ -118,7 +118,7 @@ def test_the_composite_goldens_tell_the_rules_apart():
     import json
 
     from motionscribe import goldens
-    from motionscribe.goldens import tensor_from_json
+    from motionscribe.golden_io import tensor_from_json
 
     cases = {c["name"]: c for c in json.loads((goldens.GOLDEN_DIR / "fixture_editing.json").read_text())["composites"]}
     arm = cases["right_arm"]

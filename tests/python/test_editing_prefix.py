@@ -7,7 +7,7 @@ import pytest
 
 from motionscribe import sampling
 from motionscribe.api import Bundle
-from motionscribe.goldens import GOLDEN_DIR, tensor_from_json
+from motionscribe.golden_io import GOLDEN_DIR, tensor_from_json
 from motionscribe.paths import MODELS_DIR
 from motionscribe.requests import RequestError
 from motionscribe.sampling import Mulberry32, SamplerSettings

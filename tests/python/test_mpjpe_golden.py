@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from motionscribe import goldens
+from motionscribe import golden_io, goldens
 from motionscribe.eval.mpjpe_golden import GOLDEN_NAME, build_mpjpe_golden
 from motionscribe.eval.reconstruction import PIXELS_PER_UNIT
 
@@ -21,8 +21,8 @@ def test_committed_golden_is_current():
 
 def test_golden_mpjpe_is_the_mean_joint_distance():
     g = build_mpjpe_golden()
-    used = goldens.tensor_from_json(g["original"])[: g["frames_used"]]
-    recon = goldens.tensor_from_json(g["reconstruction"])
+    used = golden_io.tensor_from_json(g["original"])[: g["frames_used"]]
+    recon = golden_io.tensor_from_json(g["reconstruction"])
     by_hand = np.mean([[np.hypot(*(recon[t, j] - used[t, j])) for j in range(18)] for t in range(len(used))])
     assert abs(g["mpjpe"] - by_hand) < 1e-6
     assert abs(g["mpjpe_px"] - by_hand * 409.6) < 1e-3

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import goldens
+from .. import golden_io
 from ..models.vq import DOWNSAMPLE
 from ..synthetic import synthetic_motion
 from .reconstruction import PIXELS_PER_UNIT, joint_errors, trim_to_downsample
@@ -26,16 +26,16 @@ def build_mpjpe_golden(frames: int = 10, seed: int = 7) -> dict:
     recon = (used + rng.normal(0, 0.03, used.shape)).astype(np.float32)
     errors = joint_errors(recon, used)
     mpjpe = float(errors.mean())
-    return {"format": goldens.FORMAT_VERSION, "downsample": DOWNSAMPLE, "pixels_per_unit": PIXELS_PER_UNIT,
-            "original": goldens.tensor_json(original), "frames_used": len(used),
-            "reconstruction": goldens.tensor_json(recon), "mpjpe": mpjpe, "mpjpe_px": mpjpe * PIXELS_PER_UNIT}
+    return {"format": golden_io.FORMAT_VERSION, "downsample": DOWNSAMPLE, "pixels_per_unit": PIXELS_PER_UNIT,
+            "original": golden_io.tensor_json(original), "frames_used": len(used),
+            "reconstruction": golden_io.tensor_json(recon), "mpjpe": mpjpe, "mpjpe_px": mpjpe * PIXELS_PER_UNIT}
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=goldens.GOLDEN_DIR / GOLDEN_NAME)
+    parser.add_argument("--out", type=Path, default=golden_io.GOLDEN_DIR / GOLDEN_NAME)
     args = parser.parse_args(argv)
-    print(f"wrote {goldens.write_json(args.out, build_mpjpe_golden())}")
+    print(f"wrote {golden_io.write_json(args.out, build_mpjpe_golden())}")
 
 
 if __name__ == "__main__":
