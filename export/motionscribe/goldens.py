@@ -260,11 +260,16 @@ def main(argv=None) -> None:
     parser.add_argument("--bundle", type=Path, help="also write the bundle goldens for this bundle")
     parser.add_argument("--golden-name", default="fixture_bundle.json",
                         help="file name of the bundle goldens (shipped bundles: <id>_bundle.json)")
+    parser.add_argument("--editing", action=argparse.BooleanOptionalAction, default=None,
+                        help="also write <name>_editing.json (default: where one is already in --out, as the "
+                             "fixture bundle's is; shipped bundles' editing goldens are not committed)")
     args = parser.parse_args(argv)
     print(write_json(args.out / "sampling.json", build_sampling_goldens()))
     if args.bundle is not None:
         print(write_json(args.out / args.golden_name, build_bundle_goldens(args.bundle)))
-        print(write_json(args.out / editing_golden_name(args.golden_name), build_editing_goldens(args.bundle)))
+        editing_path = args.out / editing_golden_name(args.golden_name)
+        if args.editing or (args.editing is None and editing_path.is_file()):
+            print(write_json(editing_path, build_editing_goldens(args.bundle)))
 
 
 if __name__ == "__main__":
