@@ -21,14 +21,14 @@ import onnx
 import onnxruntime as ort
 from onnx import numpy_helper
 
-from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, REPO_ROOT, RESULTS_DIR, repo_relative
-from ..text.export import DEFAULT_BUNDLE, INT8_FILE, MIN_QUANTISED_ELEMENTS, export_fp32
+from ..paths import DOCS_RESULTS_DIR, REPO_ROOT, RESULTS_DIR, repo_relative
+from ..text.export import DEFAULT_BUNDLE, INT8_FILE, export_fp32, large_weights
 from ..text.minilm import load_tokenizer
 from ..version import code_version
+from .understanding import PARAPHRASE_SETS
 
 MIN_COSINE = 0.995
 BLOCK = 32
-SETS = [CONFIG_DIR / "paraphrases.json", CONFIG_DIR / "paraphrases_free.json"]
 
 
 def symmetric_4bit_blocks(weight: np.ndarray, block: int = BLOCK) -> np.ndarray:
@@ -46,19 +46,19 @@ def four_bit_variant(fp32: onnx.ModelProto, matmuls: bool) -> onnx.ModelProto:
     model = onnx.ModelProto()
     model.CopyFrom(fp32)
     inits = {init.name: init for init in model.graph.initializer}
-    tables = {n.input[0] for n in model.graph.node if n.op_type == "Gather" and n.input[0] in inits}
-    weights = {n.input[1] for n in model.graph.node if n.op_type == "MatMul" and n.input[1] in inits} if matmuls else set()
-    for name in tables | weights:
-        value = numpy_helper.to_array(inits[name])
-        if value.ndim != 2 or value.size < MIN_QUANTISED_ELEMENTS:
+    for name, axis in large_weights(model).items():
+        if axis == 0:                                   # a Gather table
+            rounded = symmetric_4bit_blocks(numpy_helper.to_array(inits[name]))
+        elif matmuls:
+            rounded = symmetric_4bit_blocks(numpy_helper.to_array(inits[name]).T).T
+        else:
             continue
-        rounded = symmetric_4bit_blocks(value) if name in tables else symmetric_4bit_blocks(value.T).T
         inits[name].CopyFrom(numpy_helper.from_array(np.ascontiguousarray(rounded), name))
     return model
 
 
 def prompts() -> list[str]:
-    return sorted({p["text"] for path in SETS for p in json.loads(path.read_text())["prompts"]})
+    return sorted({p["text"] for path in PARAPHRASE_SETS.values() for p in json.loads(path.read_text())["prompts"]})
 
 
 def embeddings(model: onnx.ModelProto | Path, texts: list[str]) -> np.ndarray:
@@ -82,19 +82,17 @@ def cosine_summary(reference: np.ndarray, other: np.ndarray) -> dict:
 
 def weight_bytes(model: onnx.ModelProto, bits_table: int, bits_matmul: int) -> int:
     """What the large weights would take stored at these widths (codes plus fp32 scales), the rest at fp32."""
-    inits = {init.name: init for init in model.graph.initializer}
-    tables = {n.input[0] for n in model.graph.node if n.op_type == "Gather" and n.input[0] in inits}
-    matmuls = {n.input[1] for n in model.graph.node if n.op_type == "MatMul" and n.input[1] in inits}
+    large = large_weights(model)
     total = 0
-    for name, init in inits.items():
+    for init in model.graph.initializer:
         size = int(np.prod(init.dims)) if init.dims else 1
-        big = len(init.dims) == 2 and size >= MIN_QUANTISED_ELEMENTS
-        if big and (name in tables or name in matmuls):
-            bits = bits_table if name in tables else bits_matmul
-            scales = size // BLOCK if bits == 4 else (init.dims[0] if name in tables else init.dims[1])
-            total += size * bits // 8 + 4 * scales
-        else:
+        if init.name not in large:
             total += 4 * size
+            continue
+        table = large[init.name] == 0
+        bits = bits_table if table else bits_matmul
+        scales = size // BLOCK if bits == 4 else (init.dims[0] if table else init.dims[1])
+        total += size * bits // 8 + 4 * scales
     return total
 
 
@@ -114,7 +112,7 @@ def run(fp32_path: Path) -> dict:
                      "cosine_to_fp32": cosine_summary(reference, embeddings(model, texts))})
     return {"title": "Text encoder at lower bit widths", "created": datetime.datetime.now(datetime.timezone.utc)
             .isoformat(timespec="seconds"), "code_version": code_version(), "prompts": len(texts),
-            "sets": [repo_relative(p) for p in SETS], "block": BLOCK, "min_cosine": MIN_COSINE, "rows": rows}
+            "sets": [repo_relative(p) for p in PARAPHRASE_SETS.values()], "block": BLOCK, "min_cosine": MIN_COSINE, "rows": rows}
 
 
 def markdown(doc: dict) -> str:

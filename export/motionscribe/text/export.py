@@ -53,23 +53,29 @@ def export_fp32(path: Path) -> Path:
     return path
 
 
-def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
-    """Replace large MatMul weights (per output column) and Gather tables (per row) by int8 + Cast + Mul."""
-    graph = model.graph
-    initializers = {init.name: init for init in graph.initializer}
-    # Which axis keeps its own scale: MatMul B is [in, out] (per output); a Gather table [rows, H] (per row).
+def large_weights(model: onnx.ModelProto) -> dict[str, int]:
+    """The weights worth storing smaller, by initializer name, each with the axis that keeps its own scale:
+    MatMul B is [in, out] (per output, axis 1); a Gather table [rows, H] (per row, axis 0). Only 2-D float32
+    tensors of at least MIN_QUANTISED_ELEMENTS: biases, norms and positions stay as they are."""
+    initializers = {init.name: init for init in model.graph.initializer}
     targets: dict[str, int] = {}
-    for node in graph.node:
+    for node in model.graph.node:
         if node.op_type == "MatMul" and node.input[1] in initializers:
             targets[node.input[1]] = 1
         elif node.op_type == "Gather" and node.input[0] in initializers:
             targets[node.input[0]] = 0
+    large = lambda init: (len(init.dims) == 2 and init.data_type == onnx.TensorProto.FLOAT
+                          and int(np.prod(init.dims)) >= MIN_QUANTISED_ELEMENTS)
+    return {name: axis for name, axis in targets.items() if large(initializers[name])}
+
+
+def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
+    """Replace large MatMul weights (per output column) and Gather tables (per row) by int8 + Cast + Mul."""
+    graph = model.graph
+    initializers = {init.name: init for init in graph.initializer}
     dequantise_nodes = []
-    for name, axis in targets.items():
-        weight = numpy_helper.to_array(initializers[name])
-        if weight.ndim != 2 or weight.size < MIN_QUANTISED_ELEMENTS or weight.dtype != np.float32:
-            continue
-        dequantise_nodes += store_int8(graph, name, *symmetric_int8(weight, axis))
+    for name, axis in large_weights(model).items():
+        dequantise_nodes += store_int8(graph, name, *symmetric_int8(numpy_helper.to_array(initializers[name]), axis))
     prepend_nodes(graph, dequantise_nodes)
     onnx.checker.check_model(model)
     return model
