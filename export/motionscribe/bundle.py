@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from . import bundle_parts, checkpoints
-from .int8_weights import round_module_weights
+from .int8_weights import check_weights, round_as_stored
 from .manifest import MANIFEST_NAME, BundleError, build_manifest, onnx_roles, sha256_file, validate_bundle, write_manifest
 from .models.vq import MotionVQ
 from .paths import EXPORT_DIR, MODELS_DIR
@@ -31,7 +31,6 @@ from .version import code_version
 INDEX_NAME = "index.json"
 NOTICE_NAME = "NOTICE"
 TEXT_ENCODER_JSON = "text_encoder.json"
-WEIGHTS = ("fp32", "int8")     # the config's "weights": how the graphs store the trained weights
 
 
 @dataclass
@@ -50,8 +49,7 @@ class Checkpoint:
             model = checkpoints.build(self.state, kind, self.path)
         except checkpoints.CheckpointError as err:
             raise BundleError(str(err)) from None
-        if weights == "int8":
-            round_module_weights(model)
+        round_as_stored(weights, model)
         return model
 
 
@@ -60,10 +58,11 @@ def resolve(path: str | Path, base: Path = EXPORT_DIR) -> Path:
 
 
 def weights_of(config: dict) -> str:
-    weights = config.get("weights", "fp32")
-    if weights not in WEIGHTS:
-        raise BundleError(f"bundle config: weights is one of {', '.join(WEIGHTS)}, not {weights!r}")
-    return weights
+    """The config's "weights", checked (int8_weights.WEIGHTS)."""
+    try:
+        return check_weights(config.get("weights", "fp32"))
+    except ValueError as err:
+        raise BundleError(f"bundle config: {err}") from None
 
 
 def load_checkpoint(path: Path) -> Checkpoint:

@@ -44,6 +44,26 @@ def dequantise(codes: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return codes.astype(np.float32) * scale
 
 
+# How a bundle's graphs store the trained weights (bundle config "weights", generation rows "weights").
+WEIGHTS = ("fp32", "int8")
+
+
+def check_weights(weights: str) -> str:
+    """`weights` when it is one of WEIGHTS; else a ValueError naming them."""
+    if weights not in WEIGHTS:
+        raise ValueError(f"weights is one of {', '.join(WEIGHTS)}, not {weights!r}")
+    return weights
+
+
+def round_as_stored(weights: str, *modules: nn.Module | None) -> None:
+    """Round `modules` (None skipped) to what a bundle whose weights are `weights` stores: int8 rounds them,
+    fp32 leaves them (check_weights refuses anything else)."""
+    if check_weights(weights) == "int8":
+        for module in modules:
+            if module is not None:
+                round_module_weights(module)
+
+
 def round_module_weights(module: nn.Module, min_elements: int | None = None) -> int:
     """Round, in place, every Linear / Embedding / Conv / ConvTranspose weight of at least min_elements
     (default MIN_ELEMENTS) to its int8 values (per output channel); returns how many weights were rounded."""

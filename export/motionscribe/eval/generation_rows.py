@@ -10,7 +10,7 @@ from typing import Callable
 from ..batched_sampling import ARSampler, MaskedSampler
 from ..checkpoints import candidates, check_pair, load_ar, load_length_estimator, load_masked, load_tokenizer, trained_on
 from ..checksum import sha256_file
-from ..int8_weights import round_module_weights
+from ..int8_weights import round_as_stored
 from ..models import config_path
 from ..paths import EXPORT_DIR, repo_relative as relative
 from ..sampling import SamplerSettings
@@ -147,12 +147,10 @@ def build_row(key: str, spec: dict, *, text: TextFeatures, data: Path, batch_siz
         paths["tokenizer"] = resolve_tokenizer(spec["tokenizer"], trained_on(state))
         tokenizer, tok_state = load_tokenizer(paths["tokenizer"])
     weights = spec.get("weights", "fp32")
-    if weights not in ("fp32", "int8"):
-        raise SystemExit(f"{key}: weights is fp32 or int8, not {weights!r}")
-    if weights == "int8":                         # what a bundle built with "weights": "int8" ships
-        for part in (model, tokenizer, lengths):
-            if part is not None:
-                round_module_weights(part)
+    try:                                          # int8: what a bundle built with "weights": "int8" ships
+        round_as_stored(weights, model, tokenizer, lengths)
+    except ValueError as err:
+        raise SystemExit(f"{key}: {err}") from None
     tokenizer_path = paths.get("tokenizer", Path(spec["tokenizer"]))
     sha = sha256_file(tokenizer_path) if check_sha and state else None
     check_pair(tokenizer, state or model, kind=kind, tokenizer_sha256=sha, generator_name=key,
