@@ -59,6 +59,16 @@ test('the prompt is read as a known motion, or said plainly to be outside what t
   await expect(understood).toHaveAttribute('data-in-domain', 'true');
 });
 
+/** Generates with the form as it is, waits for the motion (failing on an error), and returns its motion JSON export. */
+async function generateAndExport(page: Page) {
+  await page.getByRole('button', { name: 'Generate' }).click();
+  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
+  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
+  await expect(done).toBeVisible();
+  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
+  return JSON.parse(readFileSync((await file.path())!, 'utf8'));
+}
+
 test('the style menu sets the style: the motion file records the pick and the caption the generator read', async ({ page }) => {
   test.setTimeout(240_000);
   await page.goto('/?models=bandai');
@@ -70,13 +80,8 @@ test('the style menu sets the style: the motion file records the pick and the ca
   await expect(menu.locator('option')).toHaveCount(20);      // "from the prompt" and the bundle's 19 styles
   await menu.selectOption('elderly');
   await expect(understood).toContainText('in this style');
-  await page.getByRole('button', { name: 'Generate' }).click();
-  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
-  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
-  await expect(done).toBeVisible();
+  const motion = await generateAndExport(page);
   expect(new URL(page.url()).searchParams.get('style')).toBe('elderly');
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  const motion = JSON.parse(readFileSync((await file.path())!, 'utf8'));
   expect(motion.provenance.prompt).toBe('a person walks backward');
   expect(motion.provenance.style.id).toBe('elderly');
   expect(motion.provenance.style.conditioning).toMatch(/^A person .*backward.* like an old person\.$/);
@@ -99,12 +104,7 @@ test('with a style picked, each chain segment shows the style caption the genera
   const menu = page.getByTestId('style-menu');
   await menu.selectOption('elderly');
   // The caption a plain generation read for the first segment's prompt: the row must show the same one.
-  await page.getByRole('button', { name: 'Generate' }).click();
-  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
-  await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
-  await expect(done).toBeVisible();
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  const conditioning: string = JSON.parse(readFileSync((await file.path())!, 'utf8')).provenance.style.conditioning;
+  const conditioning: string = (await generateAndExport(page)).provenance.style.conditioning;
   expect(conditioning).toMatch(/^A person .*backward.* like an old person\.$/);
 
   await prompt.fill('a person walks backward, then a person walks forward');
