@@ -216,6 +216,32 @@ def test_each_task_overfits_a_fixed_batch(ws):
     assert losses[-1] < 0.3 * losses[0]
 
 
+def test_content_weights_span_uniform_to_one_share_per_content():
+    contents = ["walk"] * 8 + ["kick"] * 2     # one label per piece
+    assert loop.content_weights(contents, 0.0) == [1.0] * 10
+    whole = loop.content_weights(contents, 1.0)
+    assert sum(whole[:8]) == pytest.approx(sum(whole[8:]))          # each content drawn equally often
+    half = loop.content_weights(contents, 0.5)
+    kick_share = sum(half[8:]) / sum(half)
+    assert 2 / 10 < kick_share < 1 / 2
+
+
+def test_balanced_draws_follow_the_items_content(ws):
+    _, sets, texts = _inputs(ws, "vq_conv2d_tiny")
+    model = ARTransformer(ARConfig.load(config_path("ar_tiny")))
+    train = {**_task_train(train_ar.TRAIN_DEFAULTS), "batch": 4000, "balance": 1.0}
+    task = train_ar.ARTask(model, train, sets, texts, "cpu")
+    uniform = np.bincount(sets["train"].item[task.draw(random.Random(0))], minlength=len(TRAIN_LENGTHS))
+    # a long clip is cut into several pieces, so uniform draws favour its item; each item is its own content
+    assert uniform[-1] > 2 * uniform[0]
+    task.balance_contents(CONTENTS[:len(TRAIN_LENGTHS)])
+    balanced = np.bincount(sets["train"].item[task.draw(random.Random(0))], minlength=len(TRAIN_LENGTHS))
+    assert balanced.min() > 0.8 * balanced.max()
+    task.balance_contents(["walk"] * (len(TRAIN_LENGTHS) - 1) + ["kick"])   # one item holds "kick"
+    kick = (sets["train"].item[task.draw(random.Random(1))] == len(TRAIN_LENGTHS) - 1).mean()
+    assert 0.45 < kick < 0.55
+
+
 def test_bf16_step_follows_the_fp32_step_and_keeps_fp32_weights(ws):
     seed_everything(0)
     _, sets, texts = _inputs(ws, "vq_joint2d_c6_tiny")

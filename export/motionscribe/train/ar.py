@@ -24,7 +24,7 @@ from . import loop
 from .textcache import TextCache
 
 TRAIN_DEFAULTS = {**loop.DEFAULTS, "tokenizer": "vq_conv2d", "corruption": 0.3, "cond_drop": 0.1,
-                  "length_buckets": 2, "val_batch": 128}
+                  "length_buckets": 2, "val_batch": 128, "balance": 0.0}
 
 
 def corrupt(inputs: torch.Tensor, cfg: ARConfig, share: float) -> torch.Tensor:
@@ -51,7 +51,7 @@ class ARTask(loop.TokenTask):
 
     def sample(self, rng: random.Random) -> list[dict]:
         ts = self.sets["train"]
-        idx = [rng.randrange(len(ts)) for _ in range(self.train["batch"])]
+        idx = self.draw(rng)
         captions = [rng.choice(ts.piece_captions(i)) for i in idx]
         return [self.make_batch([ts.codes[idx[j]] for j in run], [captions[j] for j in run], self.texts["train"],
                                 self.train["corruption"], self.train["cond_drop"])

@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import math
 import random
 import time
+from collections import Counter
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +35,7 @@ import torch.distributed as dist
 from tqdm import tqdm
 
 from ..checkpoints import read
+from ..data.dataset import MotionDataset
 from ..paths import CHECKPOINTS_DIR, DEFAULT_DATA_DIR, RUNS_DIR
 from . import textcache, tokens
 from .runtime import Checkpointer, Runtime, load_config, seed_everything, setup, unwrap
@@ -235,6 +238,15 @@ def run(task, config: dict, args, rt: Runtime, name: str, final_extra: dict | No
     return path
 
 
+def content_weights(contents: list[str], balance: float) -> list[float]:
+    """Sampling weight of each piece (`contents`: its content label): its content's piece count to the
+    power -balance. 0 draws pieces uniformly (each content as often as the data holds it), 1 draws every
+    content equally often; between, the rare contents are drawn more often without repeating their few
+    clips as often as the common ones."""
+    counts = Counter(contents)
+    return [counts[c] ** -balance for c in contents]
+
+
 class TokenTask:
     """What the tasks over token caches (ar, masked, length) are built from; each adds describe, sample,
     loss and validate."""
@@ -244,6 +256,20 @@ class TokenTask:
         self.model, self.train, self.device = model, train, device
         self.cfg = model.config
         self.sets, self.texts = sets, texts
+        self._cum_weights: list[float] | None = None
+
+    def balance_contents(self, contents: list[str]) -> None:
+        """Draw training pieces by train.balance over their items' content labels (`contents`: one per item
+        of the train split); see content_weights."""
+        per_piece = content_weights([contents[int(i)] for i in self.sets["train"].item], self.train["balance"])
+        self._cum_weights = list(itertools.accumulate(per_piece))
+
+    def draw(self, rng: random.Random) -> list[int]:
+        """One step's train pieces (train.batch indices): uniform, or by content when balance_contents ran."""
+        n = len(self.sets["train"])
+        if self._cum_weights is None:
+            return [rng.randrange(n) for _ in range(self.train["batch"])]
+        return rng.choices(range(n), cum_weights=self._cum_weights, k=self.train["batch"])
 
 
 @dataclass
@@ -269,6 +295,9 @@ def main_for(trainer: Trainer, argv: list[str] | None, doc: str) -> Path | None:
                          + ", ".join(f"{key}={value}" for key, value in wanted.items()))
     model = trainer.model(cfg)
     task = trainer.task(model, config["train"], sets, texts, rt.device)
+    if config["train"].get("balance", 0):
+        train_items = MotionDataset(args.data, "train")
+        task.balance_contents([train_items.labels(i)[0] for i in range(len(train_items))])
     special = {"special_tokens": cfg.special_tokens} if hasattr(cfg, "special_tokens") else {}
     path = run(task, config, args, rt, name, {"kind": trainer.kind, **special, **config["train"]["inputs"],
                                               "parameters": model.parameter_count()})

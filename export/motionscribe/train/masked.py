@@ -24,7 +24,7 @@ from . import loop
 from .textcache import TextCache
 
 TRAIN_DEFAULTS = {**loop.DEFAULTS, "tokenizer": "vq_joint2d_c6", "temporal_share": 0.5, "random_share": 0.1,
-                  "keep_share": 0.1, "cond_drop": 0.1, "length_buckets": 2, "val_batch": 128}
+                  "keep_share": 0.1, "cond_drop": 0.1, "length_buckets": 2, "val_batch": 128, "balance": 0.0}
 
 
 def _rank_below(noise: torch.Tensor, count: torch.Tensor) -> torch.Tensor:
@@ -81,7 +81,7 @@ class MaskedTask(loop.TokenTask):
 
     def sample(self, rng: random.Random) -> list[dict]:
         ts = self.sets["train"]
-        idx = [rng.randrange(len(ts)) for _ in range(self.train["batch"])]
+        idx = self.draw(rng)
         captions = [rng.choice(ts.piece_captions(i)) for i in idx]
         return [self.make_batch([ts.codes[idx[j]] for j in run], [captions[j] for j in run], self.texts["train"],
                                 self.train["cond_drop"])
