@@ -6,9 +6,13 @@ export interface CanvasSnapshot {
   lit: number;
   /** Distinct saturated colours among lit pixels, quantised (OpenPose limbs/joints each have their own). */
   colours: number;
-  /** Raw RGBA bytes, to compare two snapshots. */
-  data: number[];
+  /**
+   * Raw RGBA bytes, one UTF-16 code unit per byte, to compare two snapshots: a string crosses from the page
+   * to the test in milliseconds, where the same bytes as a number array take seconds at this canvas size.
+   */
+  data: string;
 }
+
 
 export async function snapshotCanvas(canvas: Locator): Promise<CanvasSnapshot> {
   return canvas.evaluate((el) => {
@@ -22,27 +26,30 @@ export async function snapshotCanvas(canvas: Locator): Promise<CanvasSnapshot> {
       lit += 1;
       if (Math.max(r, g, b) > 200) colours.add(((r >> 5) << 6) | ((g >> 5) << 3) | (b >> 5));
     }
-    return { lit, colours: colours.size, data: Array.from(data) };
+    const parts: string[] = [];   // in chunks, under the argument-count limit
+    for (let i = 0; i < data.length; i += 8192) parts.push(String.fromCharCode(...data.subarray(i, i + 8192)));
+    return { lit, colours: colours.size, data: parts.join('') };
   });
 }
 
 export function differingPixels(a: Pick<CanvasSnapshot, 'data'>, b: Pick<CanvasSnapshot, 'data'>): number {
   let n = 0;
   for (let i = 0; i < a.data.length; i += 4) {
-    if (a.data[i] !== b.data[i] || a.data[i + 1] !== b.data[i + 1] || a.data[i + 2] !== b.data[i + 2]) n += 1;
+    if (a.data.charCodeAt(i) !== b.data.charCodeAt(i) || a.data.charCodeAt(i + 1) !== b.data.charCodeAt(i + 1)
+      || a.data.charCodeAt(i + 2) !== b.data.charCodeAt(i + 2)) n += 1;
   }
   return n;
 }
 
 /**
  * The canvas's pixels now and again once its `data-frame` has moved at least `frames` on (or after
- * `timeoutMs`), and how many differ. Both readings are taken inside one page evaluate, so the seconds a
+ * `timeoutMs`), and how many pixels differ. Both readings are taken inside one page evaluate, so the seconds a
  * snapshot takes to reach the test under load cannot line them up on the same frame of the loop.
  */
 export async function pixelsChangedWhilePlaying(canvas: Locator, frames = 5, timeoutMs = 5_000) {
-  const { from, to, before, after } = await canvas.evaluate(async (el, { frames, timeoutMs }) => {
+  return canvas.evaluate(async (el, { frames, timeoutMs }) => {
     const c = el as HTMLCanvasElement;
-    const read = () => Array.from(c.getContext('2d')!.getImageData(0, 0, c.width, c.height).data);
+    const read = () => c.getContext('2d')!.getImageData(0, 0, c.width, c.height).data;
     const at = () => Number(c.getAttribute('data-frame'));
     const from = at();
     const before = read();
@@ -51,7 +58,11 @@ export async function pixelsChangedWhilePlaying(canvas: Locator, frames = 5, tim
       await new Promise((resolve) => requestAnimationFrame(resolve));
     }
     await new Promise((resolve) => setTimeout(resolve, 50));   // React draws in an effect after the commit
-    return { from, to: at(), before, after: read() };
+    const after = read();
+    let differing = 0;   // counted here: the raw bytes of two readings would take seconds to reach the test
+    for (let i = 0; i < after.length; i += 4) {
+      if (before[i] !== after[i] || before[i + 1] !== after[i + 1] || before[i + 2] !== after[i + 2]) differing += 1;
+    }
+    return { from, to: at(), differing };
   }, { frames, timeoutMs });
-  return { from, to, differing: differingPixels({ data: before }, { data: after }) };
 }
