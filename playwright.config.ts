@@ -11,7 +11,9 @@ export default defineConfig({
   testDir: 'e2e',
   timeout: 120_000,
   expect: { timeout: 60_000 },
-  workers: 1,
+  // Two workers by default: most of a spec's time is the page waiting (model loads, playback, the long session's
+  // 60 s memory measurements), so two overlap on a 2-core machine. E2E_WORKERS=1 runs them one at a time.
+  workers: Number(process.env.E2E_WORKERS ?? 2),
   outputDir: process.env.E2E_PORT ? `test-results-${PORT}` : 'test-results',
   reporter: [['list']],
   use: {

@@ -74,7 +74,8 @@ interface Sample {
  * The browser's own measurement of the page's memory (performance.measureUserAgentSpecificMemory, which needs the
  * cross-origin isolation the app has): bytes per realm, the engine worker's including its WebAssembly memory, where
  * ORT keeps its sessions' weights and native tensors (a SharedArrayBuffer under threads, which the heap usage's
- * backing stores leave out). Chromium answers at its next scheduled measurement, up to a minute later.
+ * backing stores leave out). Chromium 156 answers 60 s later, every time (neither forced collections nor the
+ * ForceEagerMeasureMemory switches, as blink or base feature, bring that forward), so the two calls idle 2 min.
  */
 async function userAgentMemory(page: Page): Promise<{ page: number; engineWorker: number }> {
   const result = await page.evaluate(() => (performance as unknown as { measureUserAgentSpecificMemory(): Promise<{ breakdown: { bytes: number; attribution: { scope: string; url: string }[] }[] }> })
@@ -144,8 +145,6 @@ function median(values: number[]): number {
 async function generateOnce(page: Page, i: number, generators: string[]) {
   const before = await page.getByTestId('generated').getAttribute('data-digest').catch(() => null);
   await page.getByLabel('Generator').selectOption(generators[i % generators.length]);
-  await page.getByRole('radio', { name: 'fixed', exact: true }).check();
-  await page.getByLabel('Seconds').fill('4');
   await page.getByRole('spinbutton', { name: 'Seed' }).fill(String(1000 + i));
   await page.getByLabel('Describe a motion').fill(`${PROMPTS[i % PROMPTS.length]} (${i})`);
   await page.getByRole('button', { name: 'Generate' }).click();
@@ -173,6 +172,9 @@ test(`${GENERATIONS} generations in one page: page and worker memory steady afte
   const manifest = await (await page.request.get(`/models/${MODELS}/manifest.json`)).json() as { generators: { id: string }[] };
   const generators = manifest.generators.map((g) => g.id);
 
+  // A fixed 4 s for every generation: set once, the form keeps it across generations and generator switches.
+  await page.getByRole('radio', { name: 'fixed', exact: true }).check();
+  await page.getByLabel('Seconds').fill('4');
   const runs = [];
   const samples: Sample[] = [];
   const loadBefore = os.loadavg()[0];
