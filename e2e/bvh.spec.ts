@@ -4,6 +4,7 @@
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { expect, test, type Page } from '@playwright/test';
+import { motionJson } from './downloads';
 
 const GOLDEN = JSON.parse(readFileSync(path.resolve('tests/fixtures/golden/bvh_import.json'), 'utf8')); // from the repo root
 const CLIP: { bvh: string; frames: unknown[] } = GOLDEN.cases[0];
@@ -31,8 +32,7 @@ test('a BVH file opens, plays, encodes for editing and exports', async ({ page }
   await waitFor(page, 'Encoded the opened motion');
   await expect(page.getByTestId('edit-panel')).toHaveAttribute('data-tokens', /\d/);
 
-  const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  const doc = JSON.parse(readFileSync((await download.path())!, 'utf8'));
+  const doc = await motionJson(page);
   expect(doc.format).toBe('motionscribe.motion');
   expect(doc.frames).toHaveLength(CLIP.frames.length);
   expect(doc.provenance.imported_from).toContain('BVH (cmu rig');

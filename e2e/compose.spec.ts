@@ -5,15 +5,10 @@
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { expect, test, type Page } from '@playwright/test';
+import { motionJson } from './downloads';
 import { expectKeptOutside, form, ready, tokens } from './editing';
 
 const C = 6;
-
-/** The motion JSON the export panel downloads, parsed. */
-async function motionJson(page: Page) {
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  return JSON.parse(readFileSync((await file.path())!, 'utf8'));
-}
 
 async function waitFor(page: Page, text: string) {
   const done = page.getByTestId('status').filter({ hasText: text });

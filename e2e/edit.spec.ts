@@ -1,17 +1,11 @@
 // Span and part editing (issue #17 item 1) on the fixture bundle's masked generator: only the selected
 // token steps x body part change, and undo/redo restore either token map exactly; with joint compositing
 // (contracts/README.md) every joint outside the edited part keeps its value in the exported motion JSON.
-import { readFileSync } from 'node:fs';
-import { expect, test, type Page } from '@playwright/test';
+import { expect, test } from '@playwright/test';
+import { motionJson } from './downloads';
 import { expectKeptOutside, form, ready, tokens } from './editing';
 
 type Frames = ([number, number] | null)[][];
-
-/** The frames of the motion JSON the export panel downloads. */
-async function exportedFrames(page: Page): Promise<Frames> {
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  return JSON.parse(readFileSync((await file.path())!, 'utf8')).frames;
-}
 
 /** [frame, joint] pairs whose values differ between two exports, for joints in `joints` or (outside) not in it. */
 function differing(a: Frames, b: Frames, joints: readonly number[], inside: boolean): [number, number][] {
@@ -78,7 +72,7 @@ test('a part edit keeps every other joint of the exported motion identical; unti
   await page.getByRole('button', { name: 'Generate' }).click();
   const panel = page.getByTestId('edit-panel');
   await expect(panel).toHaveAttribute('data-columns', '6');
-  const before = await exportedFrames(page);
+  const before: Frames = (await motionJson(page)).frames;
   const rightArm = [2, 3, 4];   // contracts/editing.json body_parts
 
   const compositing = panel.getByTestId('edit-joint-compositing');
@@ -89,7 +83,7 @@ test('a part edit keeps every other joint of the exported motion identical; unti
   await panel.getByLabel('Edit variant').fill('321');
   await panel.getByRole('button', { name: 'Resample selection' }).click();
   await expect(panel).toHaveAttribute('data-edit-index', '1');
-  const composited = await exportedFrames(page);
+  const composited: Frames = (await motionJson(page)).frames;
   expect(composited.length).toBe(before.length);
   expect(differing(before, composited, rightArm, false), 'joints outside the right arm').toEqual([]);
   expect(differing(before, composited, rightArm, true).length, 'right arm joints changed').toBeGreaterThan(0);
@@ -102,6 +96,6 @@ test('a part edit keeps every other joint of the exported motion identical; unti
   await panel.getByRole('button', { name: 'Resample selection' }).click();
   await expect(panel).toHaveAttribute('data-edit-index', '1');
   expect(await panel.getAttribute('data-tokens')).toBe(editedTokens);
-  const whole = await exportedFrames(page);
+  const whole: Frames = (await motionJson(page)).frames;
   expect(differing(before, whole, rightArm, false).length, 'joints outside the right arm, decoded whole').toBeGreaterThan(0);
 });

@@ -7,11 +7,12 @@ import path from 'node:path';
 import { expect, test, type Page } from '@playwright/test';
 import { unzipSync } from 'fflate';
 import { ALL_FORMATS, BufferSource, Input } from 'mediabunny';
+import { save as saveFile } from './downloads';
 
+/** An export of the export panel, its bytes as a Uint8Array (what fflate and mediabunny read). */
 async function save(page: Page, button: string): Promise<{ name: string; bytes: Uint8Array }> {
-  const panel = page.getByTestId('export-panel');
-  const [file] = await Promise.all([page.waitForEvent('download', { timeout: 90_000 }), panel.getByRole('button', { name: button }).click()]);
-  return { name: file.suggestedFilename(), bytes: new Uint8Array(readFileSync((await file.path())!)) };
+  const file = await saveFile(page, button, { scope: page.getByTestId('export-panel'), timeout: 90_000 });
+  return { name: file.name, bytes: new Uint8Array(file.bytes) };
 }
 
 /** Width and height from a PNG's IHDR chunk. */

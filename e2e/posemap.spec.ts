@@ -6,6 +6,7 @@ import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { expect, test, type Page } from '@playwright/test';
 import { strFromU8, unzipSync } from 'fflate';
+import { save } from './downloads';
 
 const ROOT = path.join(import.meta.dirname, '..');
 const DIR = path.join(ROOT, 'tests/fixtures/posemap');
@@ -95,10 +96,7 @@ test('the PNG-frame export at a resized preset matches its committed goldens', a
   });
   const panel = page.getByTestId('export-panel');
   await panel.getByLabel('Preset').selectOption('mimicmotion');
-  const download = async (button: string) => {
-    const [file] = await Promise.all([page.waitForEvent('download'), panel.getByRole('button', { name: button }).click()]);
-    return unzipSync(new Uint8Array(readFileSync((await file.path())!)));
-  };
+  const download = async (button: string) => unzipSync(new Uint8Array((await save(page, button, { scope: panel })).bytes));
   const frames = await download('PNG frames (zip)');
   const keypoints = await download('ControlNet JSON (zip)');
   const pngNames = Object.keys(frames).sort(), jsonNames = Object.keys(keypoints).sort();

@@ -3,10 +3,11 @@
 // recorded, asserting none leaves the page's origin (the third-party page's may also go to the widget's origin,
 // which it names), and no Content Security Policy violation anywhere. WRITE_RESULTS=1 writes the audit to
 // export/results/privacy.json and docs/results/privacy.md (scripts/lib/privacy-table.mjs).
-import { readFileSync, writeFileSync } from 'node:fs';
+import { writeFileSync } from 'node:fs';
 import { expect, test, type BrowserContext, type Frame, type Page } from '@playwright/test';
 import { contentSecurityPolicy } from '../scripts/lib/csp.mjs';
 import { privacyTable } from '../scripts/lib/privacy-table.mjs';
+import { save } from './downloads';
 
 test.describe.configure({ timeout: 480_000 });
 
@@ -51,11 +52,6 @@ async function waitFor(page: Page, text: string) {
   if (await error.isVisible()) throw new Error(`Expected "${text}", got: ${await error.textContent()}`);
 }
 
-async function save(page: Page, button: string): Promise<{ name: string; bytes: Buffer }> {
-  const [file] = await Promise.all([page.waitForEvent('download', { timeout: 120_000 }), page.getByRole('button', { name: button }).click()]);
-  return { name: file.suggestedFilename(), bytes: readFileSync((await file.path())!) };
-}
-
 const EXPORTS = ['Motion JSON', 'OpenPose JSON (zip)', 'ControlNet JSON (zip)', 'ComfyUI POSE_KEYPOINT', 'PNG frames (zip)', 'MP4 (H.264)', 'WebM (VP9)'];
 
 /** The app at /: every kind of work it does, on the fixture bundle. */
@@ -92,7 +88,7 @@ async function appSession(page: Page, phase: (name: string) => void) {
 
   phase('export');
   const files = [];
-  for (const button of EXPORTS) files.push(await save(page, button));
+  for (const button of EXPORTS) files.push(await save(page, button, { timeout: 120_000 }));
   expect(files.map((f) => f.bytes.length > 100)).toEqual(EXPORTS.map(() => true));
 
   phase('open a file');

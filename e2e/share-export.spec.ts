@@ -1,8 +1,8 @@
 // Share links, history, and every export read back in (fixture bundle): a link regenerates the same motion
 // after a reload, and each export imported through the app gives the same pixels when exported again.
-import { readFileSync } from 'node:fs';
 import { expect, test, type Page } from '@playwright/test';
 import { strFromU8, unzipSync } from 'fflate';
+import { save } from './downloads';
 
 async function waitFor(page: Page, text: string) {
   const done = page.getByTestId('status').filter({ hasText: text });
@@ -17,11 +17,6 @@ async function generate(page: Page) {
   await page.getByRole('button', { name: 'Generate' }).click();
   await waitFor(page, 'Generated');
   return digest(page);
-}
-
-async function save(page: Page, button: string): Promise<{ name: string; bytes: Buffer }> {
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: button }).click()]);
-  return { name: file.suggestedFilename(), bytes: readFileSync((await file.path())!) };
 }
 
 async function open(page: Page, file: { name: string; bytes: Buffer }) {

@@ -1,8 +1,8 @@
 // "Understood as" under the prompt, on the shipped bandai bundle (the fixture bundle's hashed text encoder has
 // no meaning to read): the line for a known motion, the out-of-domain warning with what the models know and
 // one-click suggestions, the English-only message, and that generating stays possible.
-import { readFileSync } from 'node:fs';
 import { expect, test, type Page } from '@playwright/test';
+import { motionJson } from './downloads';
 
 async function waitForReady(page: Page) {
   const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
@@ -65,8 +65,7 @@ async function generateAndExport(page: Page) {
   const done = page.getByTestId('status').filter({ hasText: 'Generated' });
   await expect(done.or(page.getByTestId('error'))).toBeVisible({ timeout: 120_000 });
   await expect(done).toBeVisible();
-  const [file] = await Promise.all([page.waitForEvent('download'), page.getByRole('button', { name: 'Motion JSON' }).click()]);
-  return JSON.parse(readFileSync((await file.path())!, 'utf8'));
+  return motionJson(page);
 }
 
 test('the style menu sets the style: the motion file records the pick and the caption the generator read', async ({ page }) => {
