@@ -5,8 +5,8 @@
 //   typed protocol, on a bare cross-origin isolated page of the same origin, so nothing else runs beside it):
 //   the worker's text / tokens / decode / whole-request timings and the page's round trip, and the renderer's
 //   resident memory (peak and current, from /proc);
-// - every graph of the plan alone at its request's shapes, and the MatMul-only graphs (the MatMul rate), in a
-//   second worker on the same ONNX Runtime Web build the app bundles (node_modules/onnxruntime-web);
+// - every graph of the plan alone at its request's shapes, the MatMul-only graphs (the MatMul rate) and the
+//   tokenizer study's decoders (issue 20 item 5; motionscribe.bench.decoders), in a second worker on the same ONNX Runtime Web build the app bundles (node_modules/onnxruntime-web);
 // - the CPU speed probe in the page before and after.
 // It writes export/results/browser_speed.json (or BENCH_OUT) with native.json folded in; the table is
 // scripts/browser-speed-table.mjs.
@@ -26,6 +26,7 @@ interface Native {
   run: string; bundle: string; cells: NativeCell[];
   graphs: Record<string, { file: string; feeds: Record<string, FeedSpec> }>;
   matmul: { name: string; file: string; flops: number; feeds: Record<string, FeedSpec> }[];
+  decoder_study: { name: string; file?: string; feeds?: Record<string, FeedSpec> }[];
 }
 
 const configured = JSON.parse(readFileSync('export/configs/browser_budgets.json', 'utf8')).bench as Bench;
@@ -200,14 +201,25 @@ async function graphCells(page: Page, native: Native) {
   }
   const matmul = [];
   for (const mm of native.matmul) {
-    const times = await page.evaluate(async ([file, f, runs, minRuns, capMs]) => {
-      const bytes = await (await fetch(`/__bench/${file}`)).arrayBuffer();
-      return (globalThis as unknown as { bench: PageBench }).bench.graph(file, { bytes }, f, runs, minRuns, capMs);
-    }, [mm.file, mm.feeds, bench.runs, bench.min_runs, GRAPH_CELL_MS] as const);
+    const times = await workGraph(page, mm.file, mm.feeds);
     const { median } = spread(times);
     matmul.push({ name: mm.name, median_ms: median, gflops: mm.flops / median / 1e6, runs: times.length });
   }
-  return { graphs, matmul };
+  const studyDecoders: Record<string, ReturnType<typeof spread> & { runs: number }> = {};
+  for (const d of native.decoder_study) {
+    if (!d.file || !d.feeds) continue;   // a study checkpoint not trained yet
+    const times = await workGraph(page, d.file, d.feeds);
+    studyDecoders[d.name] = { ...spread(times), runs: times.length };
+  }
+  return { graphs, matmul, study_decoders: studyDecoders };
+}
+
+/** A graph the native phase wrote into its work folder (served under /__bench/), timed alone. */
+function workGraph(page: Page, file: string, feeds: Record<string, FeedSpec>): Promise<number[]> {
+  return page.evaluate(async ([name, f, runs, minRuns, capMs]) => {
+    const bytes = await (await fetch(`/__bench/${name}`)).arrayBuffer();
+    return (globalThis as unknown as { bench: PageBench }).bench.graph(name, { bytes }, f, runs, minRuns, capMs);
+  }, [file, feeds, bench.runs, bench.min_runs, GRAPH_CELL_MS] as const);
 }
 
 test('speed benchmark: requests, graphs and the MatMul rate in the browser', async ({ browser }) => {
@@ -245,9 +257,9 @@ test('speed benchmark: requests, graphs and the MatMul rate in the browser', asy
     const requests = await requestCells(page, native);
     const memoryRequests = memory.mark();
     memory.stop();
-    const { graphs, matmul } = await graphCells(page, native);
+    const { graphs, matmul, study_decoders } = await graphCells(page, native);
     probes.push(await page.evaluate(speedProbe));
-    perThreads.push({ threads, memory: { loaded: memoryLoaded, after_requests: memoryRequests }, requests, graphs, matmul });
+    perThreads.push({ threads, memory: { loaded: memoryLoaded, after_requests: memoryRequests }, requests, graphs, matmul, study_decoders });
     await context.close();
   }
   const result = {

@@ -213,6 +213,38 @@ for (const [key, graph] of Object.entries(native.graphs)) {
   lines.push(`| ${key} | ${(graph.flops / 1e9).toFixed(3)} | ${(graph.weight_bytes / 1e6).toFixed(1)} | ${(graph.flops / graph.weight_bytes).toFixed(0)} | ${cols.join(' | ')} | ${topOps(key, 4)} |`);
 }
 
+const study = native.decoder_study ?? [];
+if (study.length) {
+  const recon = JSON.parse(readFileSync('export/results/reconstruction.json', 'utf8'));
+  const mpjpeOf = (checkpoint) => {
+    const name = Object.entries(recon.checkpoints).find(([, path]) => path === checkpoint)?.[0];
+    return name ? recon.rows[name].mpjpe : null;
+  };
+  const measured = study.filter((d) => d.file);
+  lines.push('', `## The tokenizer study's decoders (${result.bench.seconds.at(-1)} s of motion)`, '',
+    'Issue 20 item 5: each compared tokenizer\'s decoder (`decoder_study` in the budgets config, exported by',
+    '`motionscribe.bench.decoders`) timed alone at the tokens of the longest request, in the browser (same worker as above),',
+    'through native onnxruntime and as the torch module, in this run. MPJPE: test split, `export/results/reconstruction.json`',
+    `(${recon.created}), in motion units (lower is better).`, '',
+    `| tokenizer | kind | K | parameters (M) | MPJPE | GFLOP | ${threadsOf.map((t) => `browser ${t}t ms | share ${t}t | native ${t}t ms | torch ${t}t ms | browser / native ${t}t`).join(' | ')} |`,
+    `| --- | --- | --- | --- | --- | --- | ${threadsOf.map(() => '--- | --- | --- | --- | ---').join(' | ')} |`);
+  for (const d of measured) {
+    const mpjpe = mpjpeOf(d.checkpoint);
+    const cols = threadsOf.map((t) => {
+      const run = at(t);
+      const b = run.browser.study_decoders[d.name];
+      const n = run.ortRun.study_decoders[d.name];
+      const tr = run.torchRun?.study_decoders?.[d.name];
+      return `${withSpread(b)} ×${b.runs} | ${pct(shareOfRate(d.flops, b.median, run.rate))} | ${ms(n.median_ms)} ×${n.runs} | `
+        + `${tr ? `${ms(tr.median_ms)} ×${tr.runs}` : '–'} | ${times(ratio(b.median, n.median_ms))}`;
+    });
+    lines.push(`| ${d.name} | ${d.kind}${d.columns > 1 ? ` (${d.columns} columns)` : ''} | ${d.codebook_size} | ${(d.parameters / 1e6).toFixed(2)} | `
+      + `${mpjpe == null ? 'not evaluated' : mpjpe.toFixed(4)} | ${(d.flops / 1e9).toFixed(3)} | ${cols.join(' | ')} |`);
+  }
+  const skipped = study.filter((d) => !d.file);
+  if (skipped.length) lines.push('', `Not measured (no checkpoint yet): ${skipped.map((d) => `${d.name} (\`${d.checkpoint}\`)`).join(', ')}.`);
+}
+
 lines.push('', '## The MatMul rate', '',
   'MatMul-only ONNX graphs (8 MatMuls in a chain, weights as initialisers, at the models\' feed-forward shapes and one large one):',
   'GFLOP/s in the browser (same onnxruntime-web build, WASM), native onnxruntime and torch. Each thread count\'s best browser rate',

@@ -6,9 +6,9 @@ In a fixed order, at each thread count of export/configs/browser_budgets.json: t
 Runtime and of torch on MatMul-only graphs; every graph a request runs, alone, at the request's shapes; then
 every request cell (motionscribe.bench.plan) as the Python API runs it (the contract sampler over ONNX
 Runtime sessions) and over the torch modules the graphs are exported from (checkpoints read by
-motionscribe.checkpoints). It also counts each graph's FLOPs (motionscribe.bench.flops), profiles each graph
-by operator type, and prints the host's CPU speed probe (scripts/bench-probe.mjs, the loop the page runs)
-before and after. Everything goes to <work>/native.json, with the plan and the MatMul graphs the browser
+motionscribe.checkpoints); and the tokenizer study's decoders alone (motionscribe.bench.decoders). It also
+counts each graph's FLOPs (motionscribe.bench.flops), profiles each graph by operator type, and prints the
+host's CPU speed probe (scripts/bench-probe.mjs, the loop the page runs) before and after. Everything goes to <work>/native.json, with the plan and the MatMul graphs the browser
 phase (e2e/bench-generation.spec.ts) then measures the same way, and folds into export/results/browser_speed.json.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ from .. import checkpoints, sampling, step_functions
 from ..api import Bundle
 from ..paths import CONFIG_DIR, EXPORT_DIR, MODELS_DIR, REPO_ROOT
 from ..sampling import SamplerSettings
-from . import flops, plan
+from . import decoders, flops, plan
 
 BUDGETS = CONFIG_DIR / "browser_budgets.json"
 BUNDLE_CONFIG = CONFIG_DIR / "bundle_bandai.json"
@@ -69,6 +69,15 @@ class Runs:
         while len(out) < self.runs and (len(out) < self.min_runs or perf_counter() - start < self.cap_s):
             out.append(fn())
         return out
+
+
+def time_graph(path: Path, feed_spec: dict, threads: int, runs: Runs) -> dict:
+    """One graph alone through native ONNX Runtime: median and spread of its runs."""
+    session = ort_session(path, threads)
+    feeds = plan.make_feeds(feed_spec)
+    times = runs(timed(lambda: session.run(None, feeds)))
+    return {"median_ms": round(median(times), 3), "p10_ms": round(float(np.percentile(times, 10)), 3),
+            "p90_ms": round(float(np.percentile(times, 90)), 3), "runs": len(times)}
 
 
 def timed(fn):
@@ -241,6 +250,10 @@ def main(argv=None) -> None:
         cell_rows.append(row)
     matmul = [plan.write_matmul_graph(shape, work / f"matmul_{i}.onnx") for i, shape in enumerate(plan.matmul_shapes(manifest))]
 
+    study_config = json.loads(BUDGETS.read_text())["decoder_study"]
+    study_all = decoders.export_graphs(study_config, manifest["motion"]["fps"], work)
+    study = [d for d in study_all if "file" in d]
+
     runs = Runs(args.runs or config["runs"], min(config["native_min_runs"], args.runs or config["runs"]), config["native_cell_seconds"])
     bundle_config = json.loads(BUNDLE_CONFIG.read_text())
     torch_models = TorchModels(bundle_config, manifest)
@@ -256,18 +269,18 @@ def main(argv=None) -> None:
             ort_rows["matmul"].append({"name": mm["name"], "median_ms": round(median(times), 3),
                                        "gflops": round(mm["flops"] / median(times) / 1e6, 2), "runs": len(times)})
         for key, graph in graphs.items():
-            session = ort_session(folder / graph["file"], threads)
-            feeds = plan.make_feeds(graph["feeds"])
-            times = runs(timed(lambda: session.run(None, feeds)))
-            ort_rows["graphs"][key] = {"median_ms": round(median(times), 3), "p10_ms": round(float(np.percentile(times, 10)), 3),
-                                       "p90_ms": round(float(np.percentile(times, 90)), 3), "runs": len(times)}
+            ort_rows["graphs"][key] = time_graph(folder / graph["file"], graph["feeds"], threads, runs)
+        ort_rows["study_decoders"] = {d["name"]: time_graph(work / d["file"], d["feeds"], threads, runs) for d in study}
         bundle = ThreadedBundle(folder, threads)
         for cell in request_cells:
             ort_rows["requests"].append({"key": cell.key, **summarise(runs(ort_request(bundle, cell, prompt, seeds)))})
         native["onnxruntime"][str(threads)] = ort_rows
         print(f"onnxruntime, {threads} thread(s): done", flush=True)
 
-        torch_rows = {"matmul": [], "requests": []}
+        torch_rows = {"matmul": [], "requests": [], "study_decoders": {}}
+        for d in study:
+            times = runs(timed(decoders.torch_decode(d)))
+            torch_rows["study_decoders"][d["name"]] = {"median_ms": round(median(times), 3), "runs": len(times)}
         for shape, mm in zip(plan.matmul_shapes(manifest), matmul):
             times = runs(timed(torch_matmul(shape)))
             torch_rows["matmul"].append({"name": mm["name"], "median_ms": round(median(times), 3),
@@ -287,7 +300,7 @@ def main(argv=None) -> None:
                  "load_1min_after": load_after, "speed_probe_ms_before": probe_before, "speed_probe_ms_after": probe_after,
                  "onnxruntime": ort.__version__, "torch": torch.__version__},
         "runs": {"runs": runs.runs, "min_runs": runs.min_runs, "cell_seconds": runs.cap_s},
-        "cells": cell_rows, "graphs": graphs, "matmul": matmul, "native": native, "profiles": profiles,
+        "cells": cell_rows, "graphs": graphs, "matmul": matmul, "decoder_study": study_all, "native": native, "profiles": profiles,
     }
     (work / "native.json").write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {work / 'native.json'}")
