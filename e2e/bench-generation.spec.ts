@@ -206,7 +206,7 @@ async function graphCells(page: Page, native: Native) {
     matmul.push({ name: mm.name, median_ms: median, gflops: mm.flops / median / 1e6, runs: times.length });
   }
   const studyDecoders: Record<string, ReturnType<typeof spread> & { runs: number }> = {};
-  for (const d of native.decoder_study) {
+  for (const d of native.decoder_study ?? []) {
     if (!d.file || !d.feeds) continue;   // a study checkpoint not trained yet
     const times = await workGraph(page, d.file, d.feeds);
     studyDecoders[d.name] = { ...spread(times), runs: times.length };

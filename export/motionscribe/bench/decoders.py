@@ -40,7 +40,7 @@ def export_graphs(study: dict, fps: float, work: Path) -> list[dict]:
         feeds = {"tokens": {"dtype": "int64", "dims": dims, "fill": {"fill": "ids", "modulo": vq.config.codebook_size}}}
         counted = flops.count(decoder, make_feeds(feeds))
         out.append({"name": name, "checkpoint": ref, "kind": vq.config.kind, "codebook_size": vq.config.codebook_size,
-                    "columns": vq.columns, "parameters": sum(p.numel() for p in vq.parameters()),
+                    "columns": vq.columns, "parameters": int(vq.parameter_count()),
                     "file": decoder.name, "feeds": feeds, **counted})
     return out
 
