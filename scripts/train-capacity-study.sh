@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Issue 20 item 5, tokenizer capacity against decode cost: conv1d and conv2d at K = 512 beside the K = 128
+# tokenizers (same encoders, decoders, steps and seeds; configs/vq_*_k512.json), the reconstruction table
+# with all of them, the AR generators over the K = 512 tokens (configs/ar_*_k512.json, ar_conv1d's and
+# ar_conv2d's schedules) and their rows in the generation table. The decoders' time is in the speed
+# benchmark (`npm run bench:browser`, "decoder_study"). Resumable, like the scripts it calls; extra
+# arguments go to every training run (e.g. --max-minutes 25 --threads 2).
+#   scripts/train-capacity-study.sh [--data DIR] [train args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA=../data/bandai
+if [ "${1:-}" = "--data" ]; then DATA=$2; shift 2; fi
+EXTRA_TOKENIZERS="vq_conv1d_k512 vq_conv2d_k512" scripts/train-tokenizers.sh --data "$DATA" "$@"
+cd export
+threads=()
+args=("$@")
+for ((i = 0; i < ${#args[@]}; i++)); do
+  if [ "${args[$i]}" = "--threads" ]; then threads=(--threads "${args[$((i + 1))]}"); fi
+done
+py() { uv run --frozen python -m "$@"; }
+py motionscribe.train.textcache --data "$DATA" --splits train val test "${threads[@]}"
+for pair in ar_conv1d_k512:vq_conv1d_k512 ar_conv2d_k512:vq_conv2d_k512; do
+  IFS=: read -r config tok <<<"$pair"
+  py motionscribe.train.tokens --tokenizer "$tok" --data "$DATA" "${threads[@]}"
+  py motionscribe.train.ar --config "configs/$config.json" --data "$DATA" --tokenizer "$tok" "$@"
+done
+py motionscribe.eval.generation --data "$DATA" --rows recon_conv1d_k512 recon_conv2d_k512 ar_conv1d_k512 ar_conv2d_k512 --merge
