@@ -29,7 +29,7 @@ from ..paths import CONFIG_DIR, DOCS_RESULTS_DIR, RESULTS_DIR, repo_relative
 from ..train.runtime import load_config
 from .data import DEFAULT_DATA_DIR, load_split
 from .generation import DEFAULT_CONFIG, protocol_config, text_features
-from .generation_rows import build_row
+from .generation_rows import build_row, row_specs
 from .protocol import EvalSet, FeatureCache, evaluate_row, write_results
 
 DEFAULT_SWEEP = CONFIG_DIR / "sampling_sweep.json"
@@ -86,7 +86,7 @@ def run(sweep: dict, config: dict, *, data: Path, evaluator, out: Path, rows: li
     for key, entry in sweep["rows"].items():
         if rows and key not in rows:
             continue
-        spec = {**config["rows"][entry.get("row", key)], **entry.get("overrides", {})}
+        spec = {**row_specs(config)[entry.get("row", key)], **entry.get("overrides", {})}
         results = sweep_row(key, spec, entry["grid"], evalset=evalset, cache=cache,
                             evaluator=evaluator, protocol=protocol, text=text, data=data,
                             batch_size=int(config.get("batch_size", 64)), log=log)
