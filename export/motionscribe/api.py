@@ -5,7 +5,7 @@ the contract sampler (contracts/README.md), so a seed gives the app's tokens and
     bundle = Bundle("../public/models/bandai")
     motion = bundle.generate("a person bows politely", seed=7)          # auto duration, manifest defaults
     motion.frames                                                      # float32 [T, 18, 2], motion units
-    bundle.generate("a person waves", generator="ar_conv2d", seconds=3, seed=1, guidance_scale=2.0)
+    bundle.generate("a person waves", generator="ar_conv2d_k512", seconds=3, seed=1, guidance_scale=2.0)
 """
 from __future__ import annotations
 

@@ -86,7 +86,8 @@ def manifest():
 def test_plan_calls_each_graph_as_a_request_does(manifest):
     config = json.loads((CONFIG_DIR / "browser_budgets.json").read_text())["bench"]
     cells = {c.key: c for c in plan.cells(manifest, config)}
-    ar = cells["ar_conv2d/9.8s/guided"]
+    ar_id = next(g["id"] for g in manifest["generators"] if g["kind"] == "autoregressive")
+    ar = cells[f"{ar_id}/9.8s/guided"]
     calls = plan.graph_calls(manifest, ar, prompt_tokens=7)
     assert ar.tokens == 49 and [c["calls"] for c in calls["tokens"]] == [1, 49]
     assert calls["tokens"][1]["feeds"]["token"]["dims"] == [2, 1]            # guided: cond and uncond rows
@@ -97,7 +98,7 @@ def test_plan_calls_each_graph_as_a_request_does(manifest):
     assert calls["decode"][0]["feeds"]["tokens"]["dims"] == [1, 49, 6]
     # every duration guided and unguided; the masked iteration sweep at the longest duration only, with the shipped
     shipped = next(g for g in manifest["generators"] if g["kind"] == "masked")["defaults"]["steps"]
-    assert sum(c.generator == "ar_conv2d" for c in cells.values()) == 2 * len(config["seconds"])
+    assert sum(c.generator == ar_id for c in cells.values()) == 2 * len(config["seconds"])
     assert sorted({c.iterations for c in cells.values() if c.kind == "masked" and c.seconds == 9.8}) == \
         sorted({*config["masked_iterations"], shipped})
     assert {c.iterations for c in cells.values() if c.kind == "masked" and c.seconds != 9.8} == {shipped}

@@ -49,5 +49,6 @@ def test_sampling_defaults_are_the_validation_sweeps_picks():
         assert picked, f"{leader}: no setting kept Diversity near real"
         for name, value in picked.items():
             assert evaluation[key]["sampling"][name] == value, (key, name)
-            if key == leader or key in bundle:   # every swept row ships; a follower may be a test-table row only
+            if key in bundle:   # a swept row that does not ship (a study's row) is a test-table row only
                 assert bundle[key][name] == value, (key, name)
+    assert set(bundle) <= set(targets), f"shipped without a validation pick: {sorted(set(bundle) - set(targets))}"

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..paths import MODELS_DIR, REPO_ROOT
+from ..paths import CONFIG_DIR, MODELS_DIR, REPO_ROOT
 from .tables import mean_ci
 
 SETS = ("hand-written (72)", "free-text (216)")
@@ -149,7 +149,8 @@ def markdown(doc: dict | str | Path) -> str:
     return "\n".join(out) + "\n"
 
 
-SHIPPED = ("ar_conv2d", "masked_joint2d_c6")      # the rows of the generators the bandai bundle ships
+# the rows of the generators the bandai bundle ships: a shipped generator's id is its generation_eval row key
+SHIPPED = tuple(g["id"] for g in json.loads((CONFIG_DIR / "bundle_bandai.json").read_text())["generators"])
 EXAMPLES = 4
 
 
