@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Everything from the motion-capture data to the shipped bundle, in order: dataset (unless data/bandai is
-# there), tokenizers and their reconstruction table, generators, the validation sweep (its picks written
+# there), tokenizers and their reconstruction table, generators, the K = 512 capacity study (the shipped AR
+# generator and its tokenizers), the validation sweep (its picks written
 # into the test config and the bundle defaults), the generation table, the bundle and its goldens.
 # Each training step resumes from its checkpoint, so after an interruption run the same command again.
 # Extra arguments go to every training run; --threads N also sets the evaluation's torch threads, and
@@ -20,6 +21,7 @@ py() { (cd export && uv run --frozen python -m "$@"); }
 [ -f data/bandai/clips.json ] || py motionscribe.data.build --source "$(realpath "$SOURCE")" --out ../data/bandai
 scripts/train-tokenizers.sh "$@"
 scripts/train-generators.sh "$@"
+scripts/train-capacity-study.sh "$@"   # the K = 512 tokenizers and the shipped AR generator over them
 py motionscribe.eval.sweep "${threads[@]}" --apply
 py motionscribe.eval.generation "${threads[@]}" --out results/generation.json
 py motionscribe.bundle --config configs/bundle_bandai.json --out ../public/models/bandai
