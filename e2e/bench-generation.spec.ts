@@ -38,6 +38,7 @@ const models = process.env.MODELS ?? 'bandai';
 const ISOLATION = { 'Cross-Origin-Opener-Policy': 'same-origin', 'Cross-Origin-Embedder-Policy': 'require-corp' };
 const ORT_MODULE = 'node_modules/onnxruntime-web/dist/ort.wasm.min.mjs';   // the "extern wasm" build the app bundles
 const GRAPH_CELL_MS = 2000;
+const STUDY_ROUNDS = 4;
 
 /**
  * Resident memory (MB) of some renderer processes, sampled every 50 ms from /proc (VmRSS): Chromium resets VmHWM
@@ -205,21 +206,28 @@ async function graphCells(page: Page, native: Native) {
     const { median } = spread(times);
     matmul.push({ name: mm.name, median_ms: median, gflops: mm.flops / median / 1e6, runs: times.length });
   }
-  const studyDecoders: Record<string, ReturnType<typeof spread> & { runs: number }> = {};
-  for (const d of native.decoder_study ?? []) {
-    if (!d.file || !d.feeds) continue;   // a study checkpoint not trained yet
-    const times = await workGraph(page, d.file, d.feeds);
-    studyDecoders[d.name] = { ...spread(times), runs: times.length };
+  // The study's decoders are compared with each other, so they take turns in rounds: the host's speed drifts
+  // within minutes, and one decoder timed after another would carry the drift as a difference between them.
+  const study = (native.decoder_study ?? []).filter((d) => d.file && d.feeds);   // untrained ones have no file
+  const studyTimes: Record<string, number[]> = {};
+  for (let round = 0; round < STUDY_ROUNDS; round++) {
+    for (const d of study) {
+      const times = await workGraph(page, d.file!, d.feeds!, Math.ceil(bench.runs / STUDY_ROUNDS),
+        Math.ceil(bench.min_runs / STUDY_ROUNDS), GRAPH_CELL_MS / STUDY_ROUNDS);
+      (studyTimes[d.name] ??= []).push(...times);
+    }
   }
-  return { graphs, matmul, study_decoders: studyDecoders };
+  const studyDecoders = Object.fromEntries(Object.entries(studyTimes).map(([name, times]) => [name, { ...spread(times), runs: times.length }]));
+  return { graphs, matmul, study_decoders: studyDecoders, study_rounds: STUDY_ROUNDS };
 }
 
 /** A graph the native phase wrote into its work folder (served under /__bench/), timed alone. */
-function workGraph(page: Page, file: string, feeds: Record<string, FeedSpec>): Promise<number[]> {
-  return page.evaluate(async ([name, f, runs, minRuns, capMs]) => {
+function workGraph(page: Page, file: string, feeds: Record<string, FeedSpec>, runs = bench.runs, minRuns = bench.min_runs,
+  capMs = GRAPH_CELL_MS): Promise<number[]> {
+  return page.evaluate(async ([name, f, n, min, cap]) => {
     const bytes = await (await fetch(`/__bench/${name}`)).arrayBuffer();
-    return (globalThis as unknown as { bench: PageBench }).bench.graph(name, { bytes }, f, runs, minRuns, capMs);
-  }, [file, feeds, bench.runs, bench.min_runs, GRAPH_CELL_MS] as const);
+    return (globalThis as unknown as { bench: PageBench }).bench.graph(name, { bytes }, f, n, min, cap);
+  }, [file, feeds, runs, minRuns, capMs] as const);
 }
 
 test('speed benchmark: requests, graphs and the MatMul rate in the browser', async ({ browser }) => {
@@ -257,9 +265,9 @@ test('speed benchmark: requests, graphs and the MatMul rate in the browser', asy
     const requests = await requestCells(page, native);
     const memoryRequests = memory.mark();
     memory.stop();
-    const { graphs, matmul, study_decoders } = await graphCells(page, native);
+    const { graphs, matmul, study_decoders, study_rounds } = await graphCells(page, native);
     probes.push(await page.evaluate(speedProbe));
-    perThreads.push({ threads, memory: { loaded: memoryLoaded, after_requests: memoryRequests }, requests, graphs, matmul, study_decoders });
+    perThreads.push({ threads, memory: { loaded: memoryLoaded, after_requests: memoryRequests }, requests, graphs, matmul, study_decoders, study_rounds });
     await context.close();
   }
   const result = {

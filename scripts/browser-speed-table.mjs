@@ -221,9 +221,11 @@ if (study.length) {
     return name ? recon.rows[name].mpjpe : null;
   };
   const measured = study.filter((d) => d.file);
+  const studyRounds = result.browser_runs.find((t) => t.study_rounds)?.study_rounds;
   lines.push('', `## The tokenizer study's decoders (${result.bench.seconds.at(-1)} s of motion)`, '',
     'Issue 20 item 5: each compared tokenizer\'s decoder (`decoder_study` in the budgets config, exported by',
-    '`motionscribe.bench.decoders`) timed alone at the tokens of the longest request, in the browser (same worker as above),',
+    '`motionscribe.bench.decoders`) timed alone at the tokens of the longest request, in the browser (same worker as above' +
+      (studyRounds ? `; the decoders take turns in ${studyRounds} rounds, so the host's drift falls on all of them alike),` : '),'),
     'through native onnxruntime and as the torch module, in this run. MPJPE: test split, `export/results/reconstruction.json`',
     `(${recon.created}), in motion units (lower is better).`, '',
     `| tokenizer | kind | K | parameters (M) | MPJPE | GFLOP | ${threadsOf.map((t) => `browser ${t}t ms | share ${t}t | native ${t}t ms | torch ${t}t ms | browser / native ${t}t`).join(' | ')} |`,
