@@ -399,6 +399,12 @@ def test_sampling_sweep_scores_every_setting_and_picks_by_the_rule(ws, tmp_path)
                     log=lambda _: None)
     assert list(doc["rows"]) == ["ar_conv1d", "masked_two_steps"]
     assert [s["sampling"]["steps"] for s in doc["rows"]["masked_two_steps"]["settings"]] == [2]
+    # a config row written as {"like": ...} is swept as the row it resolves to
+    config["rows"]["ar_like"] = {"like": "ar_conv1d", "title": "AR, written as like"}
+    plan["rows"] = {"ar_like": {"grid": {"guidance_scale": [2.0]}}}
+    doc = sweep.run(plan, config, data=ws["data"], evaluator=ws["evaluator"], out=out, text_encoder=hashed_encoder,
+                    log=lambda _: None)
+    assert [s["sampling"]["guidance_scale"] for s in doc["rows"]["ar_like"]["settings"]] == [2.0]
 
 
 def test_the_sweep_pick_is_the_best_top3_with_diversity_near_real():
