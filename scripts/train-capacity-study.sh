@@ -2,9 +2,9 @@
 # Issue 20 item 5, tokenizer capacity against decode cost: conv1d and conv2d at K = 512 beside the K = 128
 # tokenizers (same encoders, decoders, steps and seeds; configs/vq_*_k512.json), the reconstruction table
 # with all of them, the AR generators over the K = 512 tokens (configs/ar_*_k512.json, ar_conv1d's and
-# ar_conv2d's schedules) and their rows in the generation table. The decoders' time is in the speed
-# benchmark (`npm run bench:browser`, "decoder_study"). Resumable, like the scripts it calls; extra
-# arguments go to every training run (e.g. --max-minutes 25 --threads 2).
+# ar_conv2d's schedules), ar_conv2d_k512's validation sweep, and their rows in the generation and free-text
+# tables. The decoders' time is in the speed benchmark (`npm run bench:browser`, "decoder_study"). Resumable,
+# like the scripts it calls; extra arguments go to every training run (e.g. --max-minutes 25 --threads 2).
 #   scripts/train-capacity-study.sh [--data DIR] [train args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,4 +24,8 @@ for pair in ar_conv1d_k512:vq_conv1d_k512 ar_conv2d_k512:vq_conv2d_k512; do
   py motionscribe.train.tokens --tokenizer "$tok" --data "$DATA" "${threads[@]}"
   py motionscribe.train.ar --config "configs/$config.json" --data "$DATA" --tokenizer "$tok" "$@"
 done
-py motionscribe.eval.generation --data "$DATA" --rows recon_conv1d_k512 recon_conv2d_k512 ar_conv1d_k512 ar_conv2d_k512 --merge
+# the shipped ar_conv2d_k512 samples at its own validation pick (written into the test config and the bundle)
+py motionscribe.eval.sweep --data "$DATA" --rows ar_conv2d_k512 --apply "${threads[@]}"
+py motionscribe.eval.generation --data "$DATA" --merge "${threads[@]}" \
+  --rows recon_conv1d_k512 recon_conv2d_k512 ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8
+py motionscribe.eval.free_text --data "$DATA" --merge "${threads[@]}" --rows ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8
