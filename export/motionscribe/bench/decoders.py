@@ -24,8 +24,6 @@ from .plan import make_feeds
 def export_graphs(study: dict, fps: float, work: Path) -> list[dict]:
     """One entry per study tokenizer that has a checkpoint: its decoder graph in `work`, the feed spec at
     `study["seconds"]` of motion, its FLOPs and weight bytes. Missing checkpoints are listed as skipped."""
-    from .plan import make_feeds
-
     out = []
     for name, ref in study["tokenizers"].items():
         path = EXPORT_DIR / ref
