@@ -139,20 +139,29 @@ def example_motion(rng: np.random.Generator, vq: MotionVQ, batch: int, frames: i
     return (mean + std * rng.normal(0, 1, (batch, frames, NUM_JOINTS, 2))).astype(np.float32)
 
 
+TOKEN_AXES = {0: "B", 1: "N"}
+
+
 def export_tokenizer(vq: MotionVQ, encoder_path: Path, decoder_path: Path, seed: int = 0) -> tuple[dict, dict]:
     vq.eval()
-    encoder, decoder = TokenizerPart(vq, "encode"), TokenizerPart(vq, "decode")
-    token_axes = {0: "B", 1: "N"}
+    encoder = TokenizerPart(vq, "encode")
     _export(encoder, (torch.zeros(1, 8, NUM_JOINTS, 2),), encoder_path, ["motion"], ["tokens"],
-            {"motion": {0: "B", 1: "T"}, "tokens": token_axes})
-    token_shape = (1, 2) if vq.columns == 1 else (1, 2, vq.columns)
-    _export(decoder, (torch.zeros(token_shape, dtype=torch.long),), decoder_path, ["tokens"], ["motion"],
-            {"tokens": token_axes, "motion": {0: "B", 1: "T"}})
+            {"motion": {0: "B", 1: "T"}, "tokens": TOKEN_AXES})
     rng = np.random.default_rng(seed)
     motion = example_motion(rng, vq, 2, 5 * DOWNSAMPLE)
     tokens = _check_encoder(vq, encoder_path, motion)
+    return onnx_entry(encoder_path), export_decoder(vq, decoder_path, tokens)
+
+
+def export_decoder(vq: MotionVQ, decoder_path: Path, tokens: np.ndarray) -> dict:
+    """The tokenizer's decoder alone, checked against torch on `tokens` (int64, [B, N] or [B, N, columns])."""
+    vq.eval()
+    decoder = TokenizerPart(vq, "decode")
+    token_shape = (1, 2) if vq.columns == 1 else (1, 2, vq.columns)
+    _export(decoder, (torch.zeros(token_shape, dtype=torch.long),), decoder_path, ["tokens"], ["motion"],
+            {"tokens": TOKEN_AXES, "motion": {0: "B", 1: "T"}})
     check_parity(decoder, decoder_path, {"tokens": tokens})
-    return onnx_entry(encoder_path), onnx_entry(decoder_path)
+    return onnx_entry(decoder_path)
 
 
 def _check_encoder(vq: MotionVQ, path: Path, motion: np.ndarray, tolerance: float = TOLERANCE) -> np.ndarray:

@@ -15,7 +15,7 @@ import torch
 from .. import checkpoints
 from ..api import token_count_for_seconds
 from ..models.vq import DOWNSAMPLE
-from ..onnx_export import export_tokenizer
+from ..onnx_export import export_decoder
 from ..paths import EXPORT_DIR
 from . import flops
 from .plan import make_feeds
@@ -32,11 +32,12 @@ def export_graphs(study: dict, fps: float, work: Path) -> list[dict]:
             continue
         vq, _ = checkpoints.load_tokenizer(path)
         decoder = work / f"study_{name}_decoder.onnx"
-        export_tokenizer(vq, work / f"study_{name}_encoder.onnx", decoder)
         tokens = token_count_for_seconds(study["seconds"], fps, DOWNSAMPLE, 10**6)
         dims = [1, tokens] if vq.columns == 1 else [1, tokens, vq.columns]
         feeds = {"tokens": {"dtype": "int64", "dims": dims, "fill": {"fill": "ids", "modulo": vq.config.codebook_size}}}
-        counted = flops.count(decoder, make_feeds(feeds))
+        arrays = make_feeds(feeds)
+        export_decoder(vq, decoder, arrays["tokens"])
+        counted = flops.count(decoder, arrays)
         out.append({"name": name, "checkpoint": ref, "kind": vq.config.kind, "codebook_size": vq.config.codebook_size,
                     "columns": vq.columns, "parameters": int(vq.parameter_count()),
                     "file": decoder.name, "feeds": feeds, **counted})
@@ -44,11 +45,11 @@ def export_graphs(study: dict, fps: float, work: Path) -> list[dict]:
 
 
 def torch_decode(entry: dict):
-    """The torch module's decode of the same token shape, as a no-argument call for the bench's Runs."""
+    """The torch module's decode of the tokens the ONNX graph is timed on, as a no-argument call for the bench's
+    Runs."""
     vq, _ = checkpoints.load_tokenizer(EXPORT_DIR / entry["checkpoint"])
     vq.eval()
-    dims = entry["feeds"]["tokens"]["dims"]
-    codes = torch.arange(int(torch.tensor(dims).prod())).reshape(dims) % entry["codebook_size"]
+    codes = torch.from_numpy(make_feeds(entry["feeds"])["tokens"])
 
     def run():
         with torch.no_grad():
