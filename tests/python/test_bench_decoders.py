@@ -3,26 +3,16 @@ study's token count with its FLOPs, the torch module decoding the same shape, mi
 import json
 
 import onnxruntime as ort
-import torch
 
 from motionscribe.bench import decoders, flops, plan
-from motionscribe.models import config_path
-from motionscribe.models.vq import VQConfig, build_tokenizer
 from motionscribe.paths import CONFIG_DIR
 
-
-def _tiny_checkpoint(tmp_path, name):
-    config = json.loads(config_path(name).read_text())
-    torch.manual_seed(0)
-    model = build_tokenizer(VQConfig.from_dict(config))
-    path = tmp_path / f"{name}.pt"
-    torch.save({"model": model.state_dict(), "step": 1, "config": config}, path)
-    return path
+from tiny_tokenizers import tokenizer_checkpoint
 
 
 def test_exports_each_study_decoder_at_the_study_tokens_and_skips_missing(tmp_path):
-    study = {"seconds": 2, "tokenizers": {"c1": str(_tiny_checkpoint(tmp_path, "vq_conv1d_tiny")),
-                                          "c6": str(_tiny_checkpoint(tmp_path, "vq_joint2d_c6_tiny")),
+    study = {"seconds": 2, "tokenizers": {"c1": str(tokenizer_checkpoint(tmp_path, "vq_conv1d_tiny")),
+                                          "c6": str(tokenizer_checkpoint(tmp_path, "vq_joint2d_c6_tiny")),
                                           "gone": str(tmp_path / "missing.pt")}}
     entries = {e["name"]: e for e in decoders.export_graphs(study, fps=20, work=tmp_path)}
     assert entries["gone"]["skipped"] == "no such checkpoint" and "file" not in entries["gone"]

@@ -9,11 +9,9 @@ from motionscribe.checkpoints import load_tokenizer
 from motionscribe.data.dataset import MotionDataset
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import reconstruction, reconstruction_tables
-from motionscribe.models.vq import build_tokenizer
 from motionscribe.skeleton import JOINTS
-from motionscribe.train.runtime import load_config
 
-EXPORT = __import__("pathlib").Path(__file__).resolve().parents[2] / "export"
+from tiny_tokenizers import tokenizer_checkpoint
 
 
 def _dataset(root, clips=4, frames=72):  # 72 = a multiple of 4: no trimming, one 64-frame window a clip
@@ -28,13 +26,6 @@ def _dataset(root, clips=4, frames=72):  # 72 = a multiple of 4: no trimming, on
     write_dataset(root, entries, motions, visibles, {"fps": 20, "joints": 18})
 
 
-def _checkpoint(tmp_path, name, step):
-    torch.manual_seed(0)
-    config = load_config(EXPORT / "configs" / f"{name}.json")
-    model = build_tokenizer({k: v for k, v in config.items() if k != "train"})
-    path = tmp_path / f"{name}.pt"
-    torch.save({"model": model.state_dict(), "step": step, "config": config}, path)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -43,8 +34,8 @@ def results(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("recon")
     _dataset(tmp / "ds")
     out = tmp / "reconstruction.json"
-    reconstruction.main(["--tokenizer", f"conv2d={_checkpoint(tmp, 'vq_conv2d_tiny', 7)}",
-                         "--tokenizer", f"joint2d={_checkpoint(tmp, 'vq_joint2d_c6_tiny', 9)}",
+    reconstruction.main(["--tokenizer", f"conv2d={tokenizer_checkpoint(tmp, 'vq_conv2d_tiny', 7)}",
+                         "--tokenizer", f"joint2d={tokenizer_checkpoint(tmp, 'vq_joint2d_c6_tiny', 9)}",
                          "--data", str(tmp / "ds"), "--repeats", "3", "--out", str(out)])
     return out, json.loads(out.read_text())
 
