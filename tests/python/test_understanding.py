@@ -15,6 +15,9 @@ from test_eval_generation import _template_outputs
 
 REPO = Path(__file__).resolve().parents[2]
 BANDAI = REPO / "public" / "models" / "bandai"
+# the shipped bundle's autoregressive generator, whichever tokenizer it runs over
+BANDAI_AR = next(g["id"] for g in json.loads((BANDAI / "manifest.json").read_text())["generators"]
+                 if g["kind"] == "autoregressive")
 FIXTURES = REPO / "public" / "models" / "fixtures"
 GOLDEN = REPO / "tests" / "fixtures" / "golden" / "understanding.json"
 
@@ -191,17 +194,17 @@ def test_generate_says_how_the_prompt_was_understood_and_warns_out_of_domain():
     bundle = Bundle(BANDAI)
     with warnings.catch_warnings():
         warnings.simplefilter("error", OutOfDomainWarning)
-        motion = bundle.generate("a person walks backward wearily", generator="ar_conv2d_k512", seconds=1, seed=1)
+        motion = bundle.generate("a person walks backward wearily", generator=BANDAI_AR, seconds=1, seed=1)
     u = motion.understood_as
     assert u.content == "walk-back" and u.in_domain and u.score > bundle.understanding.threshold
     styled = next(i for i, s in enumerate(bundle.understanding.style_of) if s >= 0)
     u = bundle.understand(bundle.understanding.texts[styled])
     assert u.style == bundle.understanding.styles[bundle.understanding.style_of[styled]]["id"] and u.style_label in u.line()
     with pytest.warns(OutOfDomainWarning, match="only reads English"):
-        motion = bundle.generate("una persona camina hacia adelante", generator="ar_conv2d_k512", seconds=1, seed=1)
+        motion = bundle.generate("una persona camina hacia adelante", generator=BANDAI_AR, seconds=1, seed=1)
     assert not motion.understood_as.in_domain and motion.frames.shape == (20, 18, 2)     # still made: 1 s at 20 fps
     with pytest.warns(OutOfDomainWarning, match="not trained on motion like this"):
-        bundle.generate("cooking dinner in the kitchen", generator="ar_conv2d_k512", seconds=1, seed=1)
+        bundle.generate("cooking dinner in the kitchen", generator=BANDAI_AR, seconds=1, seed=1)
 
 
 def test_the_style_menu_in_the_python_api():
@@ -209,16 +212,16 @@ def test_the_style_menu_in_the_python_api():
     from motionscribe.requests import RequestError
 
     bundle = Bundle(BANDAI)
-    plain = bundle.generate("a person walks backward", generator="ar_conv2d_k512", seconds=1, seed=3)
-    styled = bundle.generate("a person walks backward", generator="ar_conv2d_k512", seconds=1, seed=3, style="elderly")
+    plain = bundle.generate("a person walks backward", generator=BANDAI_AR, seconds=1, seed=3)
+    styled = bundle.generate("a person walks backward", generator=BANDAI_AR, seconds=1, seed=3, style="elderly")
     caption = bundle.understanding.style_caption("walk-back", "elderly")
     assert styled.provenance["style"] == {"id": "elderly", "conditioning": caption} and "style" not in plain.provenance
     assert styled.provenance["prompt"] == "a person walks backward"
     # the generator read the caption: the same tokens as prompting with the caption itself
-    direct = bundle.generate(caption, generator="ar_conv2d_k512", seconds=1, seed=3)
+    direct = bundle.generate(caption, generator=BANDAI_AR, seconds=1, seed=3)
     assert np.array_equal(styled.tokens, direct.tokens) and not np.array_equal(styled.tokens, plain.tokens)
     with pytest.raises(RequestError, match="Unknown style 'sleepy'; this bundle knows: .*elderly"):
-        bundle.generate("a person walks backward", generator="ar_conv2d_k512", seconds=1, style="sleepy")
+        bundle.generate("a person walks backward", generator=BANDAI_AR, seconds=1, style="sleepy")
 
 
 def test_a_chain_with_a_picked_style_reads_each_segment_as_its_style_caption():
