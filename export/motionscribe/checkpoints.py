@@ -162,13 +162,18 @@ def trained_on(state: dict) -> str | None:
 
 
 def _tokenizer_facts(tokenizer, sha256: str | None) -> dict:
+    same_tokens = None
     if isinstance(tokenizer, (str, Path)):
         sha256 = sha256 or sha256_file(tokenizer)
-        tokenizer = build(read(tokenizer), TOKENIZER, tokenizer)
+        state = read(tokenizer)
+        same_tokens, tokenizer = trained_on(state), build(state, TOKENIZER, tokenizer)
     elif isinstance(tokenizer, dict) and "model" in tokenizer:
-        tokenizer = build(tokenizer, TOKENIZER)
+        same_tokens, tokenizer = trained_on(tokenizer), build(tokenizer, TOKENIZER)
     if isinstance(tokenizer, MotionVQ):
-        return {"sha256": sha256, "codebook_size": tokenizer.config.codebook_size, "columns": tokenizer.columns}
+        # A tokenizer whose decoder alone was trained over another's frozen encoder (train/vq.py's
+        # frozen_encoder) records that checkpoint's sha256 as the tokens it trained on: it encodes as that one.
+        return {"sha256": sha256, "same_tokens_as": same_tokens, "codebook_size": tokenizer.config.codebook_size,
+                "columns": tokenizer.columns}
     # a token cache's meta (train/tokens.py): sha256, codebook_size, columns, max_tokens
     return {"sha256": sha256 or tokenizer.get("sha256"),
             **{key: tokenizer[key] for key in ("codebook_size", "columns", "max_tokens") if key in tokenizer}}
@@ -195,10 +200,10 @@ def check_pair(tokenizer, generator, *, kind: str | None = None, tokenizer_sha25
     tokenizer_sha256, where known), or a token cache's meta. generator: a generator checkpoint dict (its
     kind recorded, or `kind`) or a built generator (which records no sha256). Checked: the tokenizer
     checkpoint's sha256 against the one the generator recorded (same shapes, other codes: its tokens would
-    decode into the wrong motions), then codebook size, columns and, where the tokenizer side knows it
+    decode into the wrong motions; a decoder retrained over that checkpoint's frozen encoder passes), then codebook size, columns and, where the tokenizer side knows it
     (a token cache), max_tokens."""
     have, want = _tokenizer_facts(tokenizer, tokenizer_sha256), _generator_facts(generator, kind)
-    if want["sha256"] and have["sha256"] and want["sha256"] != have["sha256"]:
+    if want["sha256"] and have["sha256"] and want["sha256"] not in (have["sha256"], have.get("same_tokens_as")):
         raise error(f"{generator_name}: trained on the tokens of another tokenizer checkpoint (sha256 "
                     f"{want['sha256'][:12]}...) than {tokenizer_name}'s ({have['sha256'][:12]}...){sha_hint}")
     for key, label in (("codebook_size", "codebook {}"), ("columns", "{} columns"), ("max_tokens", "max_tokens {}")):

@@ -32,8 +32,8 @@ def _synthetic_dataset(root, clips=6, frames=80):
     write_dataset(root, entries, motions, visibles, {"fps": 20, "joints": 18})
 
 
-def _run(tmp_path, steps, extra=()):
-    train_vq.main(["--config", str(EXPORT / "configs" / "vq_conv2d_tiny.json"), "--data", str(tmp_path / "ds"),
+def _run(tmp_path, steps, extra=(), config="vq_conv2d_tiny"):
+    train_vq.main(["--config", str(EXPORT / "configs" / f"{config}.json"), "--data", str(tmp_path / "ds"),
                    "--runs", str(tmp_path / "runs"), "--checkpoints", str(tmp_path / "ckpt"), "--threads", "1",
                    "--device", "cpu", "--set", f"train.steps={steps}", "train.batch=8", "train.warmup=2",
                    "train.val_every=5", "train.val_windows=8", *extra])
@@ -100,3 +100,68 @@ def test_a_finished_run_resumes_from_its_final_checkpoint_alone(tmp_path):
     (tmp_path / "ckpt" / "vq_conv2d_tiny" / "latest.pt").unlink()
     _run(tmp_path, 15)
     assert torch.load(tmp_path / "ckpt" / "vq_conv2d_tiny" / "final.pt", weights_only=False)["step"] == 15
+
+
+def _decoder_run(tmp_path, steps, extra=(), config="vq_conv2d_tiny"):
+    source = tmp_path / "ckpt" / config / "final.pt"
+    _run(tmp_path, steps, ["name=\"decoder_only\"", "decoder_width=8",
+                           f"train.frozen_encoder={json.dumps(str(source))}", *extra], config)
+    return source, tmp_path / "ckpt" / "decoder_only" / "final.pt"
+
+
+@pytest.mark.parametrize("config", ["vq_conv2d_tiny", "vq_joint2d_c6_tiny"])
+def test_a_decoder_trained_over_a_frozen_encoder_keeps_its_tokens(tmp_path, config):
+    """train.frozen_encoder trains a (narrower) decoder alone: encoder, codebook and normalisation stay the
+    source checkpoint's to the bit, so it tokenizes as that one, and generators trained on the source's
+    tokens pair with it."""
+    from motionscribe import checkpoints
+    from motionscribe.checksum import sha256_file
+
+    _synthetic_dataset(tmp_path / "ds")
+    _run(tmp_path, 10, config=config)
+    source, new = _decoder_run(tmp_path, 12, config=config)
+    old_vq, _ = checkpoints.load_tokenizer(source)
+    new_vq, state = checkpoints.load_tokenizer(new)
+    assert state["step"] == 12 and new_vq.config.decoder_width == 8
+    old_weights, new_weights = old_vq.state_dict(), new_vq.state_dict()
+    decoding = tuple(f"{part}." for part in new_vq.decoder_parts)
+    kept = [k for k in new_weights if not k.startswith(decoding)]
+    assert kept and all(torch.equal(old_weights[k], new_weights[k]) for k in kept)
+    first = next(k for k in new_weights if k.startswith("decoder.") and k.endswith("weight"))
+    assert new_weights[first].shape != old_weights[first].shape
+    motion = torch.from_numpy(np.random.default_rng(1).normal(0, 0.3, (2, 32, 18, 2)).astype(np.float32))
+    assert torch.equal(old_vq.encode(motion), new_vq.encode(motion))
+    assert new_vq.decode(new_vq.encode(motion)).shape == motion.shape
+    assert checkpoints.trained_on(state) == sha256_file(source)
+
+    kind, generator_config = ("autoregressive", "ar_tiny") if config == "vq_conv2d_tiny" else ("masked", "masked_tiny")
+    generator = {"kind": kind, "config": {**_model_config(generator_config), "train": {"inputs": {
+        "tokenizer_sha256": sha256_file(source)}}}}
+    checkpoints.check_pair(new, generator)
+    checkpoints.check_pair(source, generator)
+    generator["config"]["train"]["inputs"]["tokenizer_sha256"] = sha256_file(new)[::-1]
+    with pytest.raises(checkpoints.CheckpointError, match="another tokenizer checkpoint"):
+        checkpoints.check_pair(new, generator)
+
+
+def test_a_frozen_encoder_of_another_shape_is_refused(tmp_path):
+    _synthetic_dataset(tmp_path / "ds")
+    _run(tmp_path, 5)
+    with pytest.raises(SystemExit, match="width differ from the frozen encoder"):
+        _decoder_run(tmp_path, 3, ["width=10"])
+
+
+def test_only_conv2d_takes_a_decoder_size_of_its_own():
+    from motionscribe.models.vq import build_tokenizer
+
+    raw = {k: v for k, v in json.loads((EXPORT / "configs" / "vq_conv1d_tiny.json").read_text()).items()
+           if not k.startswith("_")}
+    with pytest.raises(ValueError, match="apply to conv2d and joint2d tokenizers, not conv1d"):
+        build_tokenizer({**raw, "decoder_width": 8})
+
+
+def _model_config(name):
+    from motionscribe.paths import CONFIG_DIR
+
+    config = load_config(CONFIG_DIR / f"{name}.json")
+    return {k: v for k, v in config.items() if k != "train"}

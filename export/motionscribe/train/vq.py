@@ -6,6 +6,10 @@
 The config's "train" block holds the schedule; `--set train.steps=2000` overrides any key. The step loop is
 train/loop.py's: a tqdm bar, and the run resumes from runs/<name>/full.pt (same machine) or
 checkpoints/<name>/latest.pt (committed, weights only) when started again with the same name.
+
+With train.frozen_encoder (a tokenizer checkpoint) only the decoder trains: the encoder, codebook and
+normalisation are that checkpoint's, unchanged, so the new tokenizer's tokens are that one's and every
+generator trained on them decodes through it (a conv2d or joint2d decoder can then be narrower: decoder_width).
 """
 from __future__ import annotations
 
@@ -14,15 +18,19 @@ import random
 import numpy as np
 import torch
 
+from ..checkpoints import load_tokenizer, resolve
 from ..data.dataset import MotionDataset
 from ..models.vq import DOWNSAMPLE, VQConfig, build_tokenizer
-from . import loop
+from . import loop, tokens
 
 TRAIN_DEFAULTS = {
     "steps": 20000, "batch": 64, "window": 64, "lr": 2e-4, "weight_decay": 0.0, "warmup": 500,
     "rewarm": 200, "final_lr_fraction": 0.1, "grad_clip": 1.0, "seed": 0, "val_every": 1000,
-    "val_windows": 512, "checkpoint_every_s": 300,
+    "val_windows": 512, "checkpoint_every_s": 300, "frozen_encoder": None,
 }
+# What fixes a tokenizer's tokens; a decoder-only run must match its frozen encoder's checkpoint in each.
+ENCODER_FIELDS = ("kind", "codebook_size", "code_dim", "width", "depth", "dilations", "joint_order",
+                  "joint_groups")
 
 
 def joint_stats(ds: MotionDataset, max_frames: int = 200_000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -73,9 +81,70 @@ class VQTask:
         return {"val_mpjpe": float(np.mean(errors))}
 
 
+class DecoderTask(VQTask):
+    """Trains the decoder alone over train.frozen_encoder's tokens. A step is a batch of windows of the
+    token cache's pieces (the whole clips' tokens, as a generator writes them) with the motion they encode;
+    validation is VQTask's, through the frozen encoder."""
+    step_log = {"loss": "loss", "recon": "recon_loss"}
+
+    def __init__(self, config: dict, train: dict, data: str, device, checkpoints: str):
+        super().__init__(config, train, data, device)
+        source = resolve(train["frozen_encoder"], checkpoints)
+        frozen, state = load_tokenizer(source)
+        differ = [f for f in ENCODER_FIELDS if getattr(frozen.config, f) != getattr(self.model.config, f)]
+        if differ:
+            raise SystemExit(f"{config['name']}: {', '.join(differ)} differ from the frozen encoder {source}'s")
+        decoding = tuple(f"{part}." for part in self.model.decoder_parts)
+        weights = {k: v for k, v in frozen.state_dict().items() if not k.startswith(decoding)}
+        missing = sorted(k for k in self.model.load_state_dict(weights, strict=False).missing_keys
+                         if not k.startswith(decoding))
+        if missing:
+            raise SystemExit(f"{source} lacks {missing}")
+        for key, parameter in self.model.named_parameters():
+            parameter.requires_grad = key.startswith(decoding)
+        meta, sets = tokens.load(data, str(source), checkpoints, ("train",), device=device)
+        train["inputs"] = {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"],
+                           "tokenizer_step": meta["step"]}
+        self.codes, self.motions = [], []
+        pieces = iter(sets["train"].codes)
+        for i in range(len(self.train_ds)):
+            m = self.train_ds.motion(i)
+            for s, e in tokens.pieces(len(m)):
+                self.codes.append(next(pieces))
+                self.motions.append(tokens.pad_to_multiple(m[s:e]))
+        self.frozen_from = source
+
+    def describe(self) -> str:
+        return f"{super().describe()}, decoder only over {self.frozen_from} ({len(self.codes)} token pieces)"
+
+    def sample(self, rng: random.Random) -> list[dict]:
+        """Pieces drawn in proportion to their length; a piece shorter than the window is padded (its last
+        code and frame repeated) and its padding masked out of the loss."""
+        n = self.train["window"] // DOWNSAMPLE
+        picks = rng.choices(range(len(self.codes)), weights=[len(c) for c in self.codes], k=self.train["batch"])
+        codes, motions, masks = [], [], []
+        for p in picks:
+            c, m = self.codes[p], self.motions[p]
+            s = rng.randrange(len(c) - n + 1) if len(c) >= n else 0
+            c, m = c[s:s + n], m[s * DOWNSAMPLE:(s + n) * DOWNSAMPLE]
+            masks.append(np.arange(n * DOWNSAMPLE) < len(m))
+            codes.append(np.concatenate([c, np.repeat(c[-1:], n - len(c), 0)]))
+            motions.append(np.concatenate([m, np.repeat(m[-1:], n * DOWNSAMPLE - len(m), 0)]))
+        return [{"codes": torch.from_numpy(np.stack(codes)).to(self.device),
+                 "motion": torch.from_numpy(np.stack(motions)).to(self.device),
+                 "mask": torch.from_numpy(np.stack(masks)).to(self.device), "count": 1}]
+
+    def loss(self, model, batch: dict) -> dict:
+        recon = model.decode_latents(model.latents_of(batch["codes"]))
+        return model.reconstruction_losses(recon, model.normalise(batch["motion"]), batch["mask"])
+
+
 def main(argv: list[str] | None = None) -> None:
     args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS, VQConfig, tokenizer=False)
-    task = VQTask(config, config["train"], args.data, rt.device)
+    if config["train"]["frozen_encoder"]:
+        task = DecoderTask(config, config["train"], args.data, rt.device, args.checkpoints)
+    else:
+        task = VQTask(config, config["train"], args.data, rt.device)
     loop.run(task, config, args, rt, name, {"downsample": DOWNSAMPLE})
     rt.close()
 

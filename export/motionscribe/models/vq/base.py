@@ -26,6 +26,8 @@ class VQConfig(JsonConfig):
     code_dim: int = 256
     width: int = 256
     depth: int = 2                  # residual blocks per resolution
+    decoder_width: int | None = None  # conv2d, joint2d: the decoder's own width and depth (default: the encoder's),
+    decoder_depth: int | None = None  # so a cheaper decoder can be trained over a frozen encoder
     dilations: list[int] = field(default_factory=lambda: [1, 3, 9])  # cycled over a level's blocks (conv1d)
     decay: float = 0.99
     eps: float = 1e-5
@@ -40,9 +42,13 @@ class VQConfig(JsonConfig):
 
 class MotionVQ(nn.Module):
     columns: int = 1
+    own_decoder_size = False          # whether decoder_width / decoder_depth apply to this kind
+    decoder_parts = ("decoder",)      # the modules that map latents back to motion (all a decoder-only run trains)
 
     def __init__(self, config: VQConfig):
         super().__init__()
+        if not self.own_decoder_size and (config.decoder_width or config.decoder_depth):
+            raise ValueError(f"decoder_width and decoder_depth apply to conv2d and joint2d tokenizers, not {config.kind}")
         self.config = config
         self.register_buffer("mean", torch.zeros(NUM_JOINTS, 2))
         self.register_buffer("std", torch.ones(NUM_JOINTS, 2))
@@ -84,11 +90,15 @@ class MotionVQ(nn.Module):
         ids = self.quantizer.quantize(z.reshape(-1, z.shape[-1])).reshape(z.shape[:-1])
         return self._token_shape(ids)
 
-    def decode(self, tokens: torch.Tensor) -> torch.Tensor:
-        """Tokens [B,N] or [B,N,C] -> motion units [B,4N,18,2]."""
+    def latents_of(self, tokens: torch.Tensor) -> torch.Tensor:
+        """Tokens [B,N] or [B,N,C] -> their codes [B,N,C,D], what decode_latents reads."""
         if self.columns == 1 and tokens.dim() == 2:
             tokens = tokens[..., None]
-        return self.denormalise(self.decode_latents(self.quantizer.dequantize(tokens)))
+        return self.quantizer.dequantize(tokens)
+
+    def decode(self, tokens: torch.Tensor) -> torch.Tensor:
+        """Tokens [B,N] or [B,N,C] -> motion units [B,4N,18,2]."""
+        return self.denormalise(self.decode_latents(self.latents_of(tokens)))
 
     def forward(self, motion: torch.Tensor, frame_mask: torch.Tensor | None = None) -> dict:
         """Training pass. frame_mask [B,T] (1 = real frame) excludes padding from the losses."""
@@ -97,16 +107,24 @@ class MotionVQ(nn.Module):
         z = self.encode_latents(target)
         q = self.quantizer(z.reshape(-1, z.shape[-1]))
         recon = self.decode_latents(q["quantized"].reshape(z.shape))
-        weight = torch.ones(motion.shape[:2], device=motion.device) if frame_mask is None else frame_mask.float()
+        losses = self.reconstruction_losses(recon, target, frame_mask)
+        loss = losses["loss"] + self.config.commitment * q["commit_loss"]
+        return {**losses, "loss": loss, "commit_loss": q["commit_loss"], "perplexity": q["perplexity"],
+                "usage": q["usage"], "recon": self.denormalise(recon),
+                "tokens": self._token_shape(q["ids"].reshape(z.shape[:-1]))}
+
+    def reconstruction_losses(self, recon: torch.Tensor, target: torch.Tensor,
+                              frame_mask: torch.Tensor | None = None) -> dict:
+        """The decoder's losses on normalised motion [B,T,18,2]: smooth-L1 on poses plus config.velocity
+        times smooth-L1 on frame-to-frame differences, over the real frames of frame_mask."""
+        weight = torch.ones(target.shape[:2], device=target.device) if frame_mask is None else frame_mask.float()
         per_frame = F.smooth_l1_loss(recon, target, reduction="none").mean((2, 3))
         recon_loss = (per_frame * weight).sum() / weight.sum().clamp_min(1.0)
         vel_weight = weight[:, 1:] * weight[:, :-1]
         per_step = F.smooth_l1_loss(recon.diff(dim=1), target.diff(dim=1), reduction="none").mean((2, 3))
         velocity_loss = (per_step * vel_weight).sum() / vel_weight.sum().clamp_min(1.0)
-        loss = recon_loss + self.config.velocity * velocity_loss + self.config.commitment * q["commit_loss"]
-        return {"loss": loss, "recon_loss": recon_loss, "velocity_loss": velocity_loss,
-                "commit_loss": q["commit_loss"], "perplexity": q["perplexity"], "usage": q["usage"],
-                "recon": self.denormalise(recon), "tokens": self._token_shape(q["ids"].reshape(z.shape[:-1]))}
+        return {"loss": recon_loss + self.config.velocity * velocity_loss, "recon_loss": recon_loss,
+                "velocity_loss": velocity_loss}
 
     def parameter_count(self) -> int:
         """Trained numbers: weights plus the (EMA-learned) codebook."""

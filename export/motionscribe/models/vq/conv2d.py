@@ -33,6 +33,7 @@ def time_downsample(width: int) -> nn.Module:
 
 class Conv2dVQ(MotionVQ):
     columns = 1
+    own_decoder_size = True
 
     def __init__(self, config: VQConfig):
         super().__init__(config)
@@ -47,6 +48,7 @@ class Conv2dVQ(MotionVQ):
             down += [time_downsample(w), *[ResBlock2d(w) for _ in range(d)]]
         self.encoder = nn.Sequential(nn.Conv2d(2, w, 3, padding=1), nn.ReLU(), *down, nn.ReLU(),
                                      nn.Conv2d(w, config.code_dim, (1, NUM_JOINTS)))  # pool the joints
+        w, d = config.decoder_width or w, config.decoder_depth or d
         up = []
         for _ in range(2):
             up += [*[ResBlock2d(w) for _ in range(d)], UpsampleTime(), nn.Conv2d(w, w, 3, padding=1)]

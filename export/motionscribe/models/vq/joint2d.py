@@ -33,6 +33,9 @@ class GroupLinear(nn.Module):
 
 
 class Joint2dVQ(MotionVQ):
+    own_decoder_size = True
+    decoder_parts = ("decoder", "unembed")
+
     def __init__(self, config: VQConfig):
         super().__init__(config)
         groups = config.joint_groups
@@ -57,6 +60,7 @@ class Joint2dVQ(MotionVQ):
         for _ in range(2):
             down += [time_downsample(w), *[ResBlock2d(w) for _ in range(d)]]
         self.encoder = nn.Sequential(*down, nn.ReLU(), nn.Conv2d(w, config.code_dim, 3, padding=1))
+        w, d = config.decoder_width or w, config.decoder_depth or d
         up = []
         for _ in range(2):
             up += [*[ResBlock2d(w) for _ in range(d)], UpsampleTime(), nn.Conv2d(w, w, 3, padding=1)]
