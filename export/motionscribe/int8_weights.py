@@ -92,6 +92,34 @@ def store_int8(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.n
             helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise")]
 
 
+def store_int8_table(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> None:
+    """Replace lookup table `name` (read only by Gather on axis 0; scale [rows, 1]) by its int8 codes and
+    scales, each Gather now fetching the rows' codes and scales and dequantising just those. Same values as
+    store_int8's Cast + Mul, but nothing to constant-fold: folding would rebuild the whole float32 table at
+    session creation (MiniLM's word table, 30522 x 384, was about half its text encoder's creation time)."""
+    readers = [node for node in graph.node if name in node.input]
+    axis_zero = lambda node: all(helper.get_attribute_value(a) == 0 for a in node.attribute if a.name == "axis")
+    if scale.shape != (codes.shape[0], 1) or not all(
+            node.op_type == "Gather" and list(node.input).index(name) == 0 and axis_zero(node) for node in readers):
+        raise ValueError(f"{name}: a row-scaled table read only by Gather on axis 0 can gather before dequantising")
+    old = next(init for init in graph.initializer if init.name == name)
+    graph.initializer.remove(old)
+    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
+                              numpy_helper.from_array(scale, f"{name}_scale")])
+    nodes = list(graph.node)
+    del graph.node[:]
+    for node in nodes:
+        if node not in readers:
+            graph.node.append(node)
+            continue
+        rows, out = node.input[1], node.output[0]
+        graph.node.extend([
+            helper.make_node("Gather", [f"{name}_int8", rows], [f"{out}_int8"], axis=0, name=f"{node.name}_codes"),
+            helper.make_node("Gather", [f"{name}_scale", rows], [f"{out}_scale"], axis=0, name=f"{node.name}_scales"),
+            helper.make_node("Cast", [f"{out}_int8"], [f"{out}_cast"], to=onnx.TensorProto.FLOAT, name=f"{node.name}_Cast"),
+            helper.make_node("Mul", [f"{out}_cast", f"{out}_scale"], [out], name=f"{node.name}_Dequantise")])
+
+
 def prepend_nodes(graph: onnx.GraphProto, nodes: list[onnx.NodeProto]) -> None:
     """Dequantisation first keeps the node list topologically sorted."""
     kept = list(graph.node)

@@ -122,3 +122,58 @@ def test_four_bit_blocks_hold_sixteen_levels_per_block_within_half_a_step():
             assert len(np.unique(block)) <= 16
             assert np.abs(block - original).max() <= step / 2 + 1e-6
             np.testing.assert_allclose(np.abs(block).max(), np.abs(original).max(), rtol=1e-6)
+
+
+def _lookup_graph(table: np.ndarray, stored_as_table: bool) -> onnx.ModelProto:
+    """ids [B, L] -> rows of `table`, the table stored as int8 either way."""
+    from onnx import helper, numpy_helper
+
+    graph = helper.make_graph(
+        [helper.make_node("Gather", ["table", "ids"], ["rows"], axis=0, name="lookup")], "lookup",
+        [helper.make_tensor_value_info("ids", onnx.TensorProto.INT64, ["B", "L"])],
+        [helper.make_tensor_value_info("rows", onnx.TensorProto.FLOAT, ["B", "L", table.shape[1]])],
+        [numpy_helper.from_array(table, "table")])
+    codes, scale = symmetric_int8(table, 0)
+    if stored_as_table:
+        int8_weights.store_int8_table(graph, "table", codes, scale)
+    else:
+        int8_weights.prepend_nodes(graph, int8_weights.store_int8(graph, "table", codes, scale))
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    onnx.checker.check_model(model)
+    return model
+
+
+def test_a_table_gathers_its_int8_rows_and_nothing_rebuilds_it_as_float(tmp_path):
+    """store_int8_table gives store_int8's values exactly, and onnxruntime's optimised graph keeps the table
+    int8 (store_int8's Cast + Mul is folded into a float32 table at session creation)."""
+    import onnxruntime as ort
+    from onnx import numpy_helper
+
+    table = np.random.default_rng(0).normal(0, 1, (300, 16)).astype(np.float32)
+    ids = np.array([[0, 5, 299, 5]], np.int64)
+    outputs, float_tables = [], []
+    for stored_as_table in (False, True):
+        path = tmp_path / f"table_{stored_as_table}.onnx"
+        onnx.save(_lookup_graph(table, stored_as_table), str(path))
+        options = ort.SessionOptions()
+        options.optimized_model_filepath = str(tmp_path / f"optimised_{stored_as_table}.onnx")
+        (rows,) = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"]).run(None, {"ids": ids})
+        outputs.append(rows)
+        optimised = onnx.load(options.optimized_model_filepath)
+        float_tables.append([i.name for i in optimised.graph.initializer
+                             if i.data_type == onnx.TensorProto.FLOAT and numpy_helper.to_array(i).size == table.size])
+    np.testing.assert_array_equal(outputs[0], outputs[1])
+    np.testing.assert_allclose(outputs[1][0], table[ids[0]], atol=np.abs(table).max() / 127)
+    assert float_tables[0] and not float_tables[1]
+
+
+def test_a_table_read_by_anything_but_a_row_gather_is_refused():
+    from onnx import helper, numpy_helper
+
+    table = np.ones((8, 4), np.float32)
+    graph = helper.make_graph(
+        [helper.make_node("MatMul", ["x", "table"], ["y"])], "matmul",
+        [helper.make_tensor_value_info("x", onnx.TensorProto.FLOAT, [1, 8])],
+        [helper.make_tensor_value_info("y", onnx.TensorProto.FLOAT, [1, 4])], [numpy_helper.from_array(table, "table")])
+    with pytest.raises(ValueError, match="read only by Gather on axis 0"):
+        int8_weights.store_int8_table(graph, "table", *symmetric_int8(table, 0))
