@@ -123,6 +123,8 @@ def build(state: dict, expect: str | tuple[str, ...] | None = None, source: str 
         raise CheckpointError(f"{source}: the checkpoint records no config to build its model from")
     model = _BUILD[kind](state["config"])
     model.load_state_dict(state["model"])
+    if isinstance(model, MotionVQ):
+        model.same_tokens_as = trained_on(state)
     return model.eval()
 
 
@@ -162,18 +164,14 @@ def trained_on(state: dict) -> str | None:
 
 
 def _tokenizer_facts(tokenizer, sha256: str | None) -> dict:
-    same_tokens = None
     if isinstance(tokenizer, (str, Path)):
         sha256 = sha256 or sha256_file(tokenizer)
-        state = read(tokenizer)
-        same_tokens, tokenizer = trained_on(state), build(state, TOKENIZER, tokenizer)
+        tokenizer = build(read(tokenizer), TOKENIZER, tokenizer)
     elif isinstance(tokenizer, dict) and "model" in tokenizer:
-        same_tokens, tokenizer = trained_on(tokenizer), build(tokenizer, TOKENIZER)
+        tokenizer = build(tokenizer, TOKENIZER)
     if isinstance(tokenizer, MotionVQ):
-        # A tokenizer whose decoder alone was trained over another's frozen encoder (train/vq.py's
-        # frozen_encoder) records that checkpoint's sha256 as the tokens it trained on: it encodes as that one.
-        return {"sha256": sha256, "same_tokens_as": same_tokens, "codebook_size": tokenizer.config.codebook_size,
-                "columns": tokenizer.columns}
+        return {"sha256": sha256, "same_tokens_as": tokenizer.same_tokens_as,
+                "codebook_size": tokenizer.config.codebook_size, "columns": tokenizer.columns}
     # a token cache's meta (train/tokens.py): sha256, codebook_size, columns, max_tokens
     return {"sha256": sha256 or tokenizer.get("sha256"),
             **{key: tokenizer[key] for key in ("codebook_size", "columns", "max_tokens") if key in tokenizer}}

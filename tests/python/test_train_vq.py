@@ -139,6 +139,8 @@ def test_a_decoder_trained_over_a_frozen_encoder_keeps_its_tokens(tmp_path, conf
         "tokenizer_sha256": sha256_file(source)}}}}
     checkpoints.check_pair(new, generator)
     checkpoints.check_pair(source, generator)
+    checkpoints.check_pair(new_vq, generator, tokenizer_sha256=sha256_file(new))   # as the bundle and evaluation call it
+    assert new_vq.same_tokens_as == sha256_file(source) and old_vq.same_tokens_as is None
     generator["config"]["train"]["inputs"]["tokenizer_sha256"] = sha256_file(new)[::-1]
     with pytest.raises(checkpoints.CheckpointError, match="another tokenizer checkpoint"):
         checkpoints.check_pair(new, generator)

@@ -44,6 +44,10 @@ class MotionVQ(nn.Module):
     columns: int = 1
     own_decoder_size = False          # whether decoder_width / decoder_depth apply to this kind
     decoder_parts = ("decoder",)      # the modules that map latents back to motion (all a decoder-only run trains)
+    # Set from its checkpoint (checkpoints.build): where only the decoder was trained, over another tokenizer
+    # checkpoint's frozen encoder and codebook (train/vq.py's frozen_encoder), that checkpoint's sha256, the
+    # tokens it encodes exactly as.
+    same_tokens_as: str | None = None
 
     def __init__(self, config: VQConfig):
         super().__init__()
