@@ -368,6 +368,13 @@ def test_rows_run_apart_merge_into_one_results_file(ws, results, tmp_path):
     assert doc["rows"][1] == kept["ar_conv1d"] and doc["rows"][2] == kept["masked"]
     assert doc["run"]["rows"] == ["real", "retrieval"]
     assert [m["rows"] for m in doc["run"]["merged"]] == [["ar_conv1d", "masked", "recon_joint2d"]]
+    # a row the config no longer names leaves the results with the next merge
+    config = _config(ws)
+    del config["rows"]["masked"]
+    doc = generation.run(config, data=ws["data"], evaluator=ws["evaluator"], out=out, table=None,
+                         rows=["real"], text_encoder=hashed_encoder, merge=True, log=lambda _: None)
+    assert [r["key"] for r in doc["rows"]] == ["real", "ar_conv1d", "recon_joint2d", "retrieval"]
+    assert doc["run"]["dropped"] == ["masked"]
     other = json.loads(path.read_text())
     other["protocol"]["repeats"] += 1
     out.write_text(json.dumps(other))

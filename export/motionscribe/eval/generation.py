@@ -121,7 +121,8 @@ def dataset_notes(test: EvalSet, train_captions: set[str], max_frames: int, batc
 
 
 def merge_rows(document: dict, previous: dict, order: list[str]) -> dict:
-    """The rows of `previous` (an earlier run's results) that `document` did not run, joined in config order.
+    """The rows of `previous` (an earlier run's results) that `document` did not run, joined in config order;
+    a row the config no longer names is dropped (document["run"]["dropped"]), so the table is the config's.
 
     Refused unless both used the same evaluator, protocol and split, so one table never mixes measurements;
     document["run"]["merged"] lists the earlier runs the kept rows came from."""
@@ -130,9 +131,10 @@ def merge_rows(document: dict, previous: dict, order: list[str]) -> dict:
             raise SystemExit(f"--merge: the existing results differ in {key} ({previous.get(key)} against "
                              f"{document[key]}); run all rows again instead")
     ran = {r["key"] for r in document["rows"]}
-    kept = [r for r in previous["rows"] if r["key"] not in ran]
     rank = {key: i for i, key in enumerate(order)}
-    document["rows"] = sorted(document["rows"] + kept, key=lambda r: rank.get(r["key"], len(rank)))
+    kept = [r for r in previous["rows"] if r["key"] not in ran and r["key"] in rank]
+    document["run"]["dropped"] = [r["key"] for r in previous["rows"] if r["key"] not in ran and r["key"] not in rank]
+    document["rows"] = sorted(document["rows"] + kept, key=lambda r: rank[r["key"]])
     earlier = previous.get("run", {})
     merged = list(earlier.get("merged", []))
     if kept:
