@@ -31,9 +31,8 @@ done
 # the shipped ar_conv2d_k512 samples at its own validation pick (written into the test config and the bundle)
 py motionscribe.eval.sweep --data "$DATA" --rows ar_conv2d_k512 --apply "${threads[@]}"
 py motionscribe.eval.generation --data "$DATA" --merge "${threads[@]}" \
-  --rows recon_conv1d_k512 recon_conv2d_k512 ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8 \
-  recon_conv2d_k512_dec48 recon_conv2d_k512_dec32 ar_conv2d_k512_dec48 ar_conv2d_k512_dec48_int8 \
-  ar_conv2d_k512_dec32 ar_conv2d_k512_dec32_int8 recon_joint2d_c6_dec48 masked_joint2d_c6_dec48 \
-  masked_joint2d_c6_dec48_int8
-py motionscribe.eval.free_text --data "$DATA" --merge "${threads[@]}" --rows ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8 \
-  ar_conv2d_k512_dec32_int8 masked_joint2d_c6_dec48_int8
+  --rows recon_conv1d_k512 recon_conv2d_k512 recon_conv2d_k512_dec48 recon_conv2d_k512_dec32 recon_joint2d_c6_dec48 \
+  ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8 ar_conv2d_k512_dec96 ar_conv2d_k512_dec96_int8 ar_conv2d_k512_dec32 \
+  masked_joint2d_c6 masked_joint2d_c6_int8 masked_joint2d_c6_it6
+py motionscribe.eval.free_text --data "$DATA" --merge "${threads[@]}" \
+  --rows ar_conv1d_k512 ar_conv2d_k512 ar_conv2d_k512_int8 masked_joint2d_c6 masked_joint2d_c6_int8
