@@ -87,8 +87,8 @@ class DecoderTask(VQTask):
     validation is VQTask's, through the frozen encoder."""
     step_log = {"loss": "loss", "recon": "recon_loss"}
 
-    def __init__(self, config: dict, train: dict, data: str, device, checkpoints: str):
-        super().__init__(config, train, data, device)
+    def __init__(self, config: dict, train: dict, data: str, rt, checkpoints: str):
+        super().__init__(config, train, data, rt.device)
         source = resolve(train["frozen_encoder"], checkpoints)
         frozen, state = load_tokenizer(source)
         differ = [f for f in ENCODER_FIELDS if getattr(frozen.config, f) != getattr(self.model.config, f)]
@@ -102,7 +102,7 @@ class DecoderTask(VQTask):
             raise SystemExit(f"{source} lacks {missing}")
         for key, parameter in self.model.named_parameters():
             parameter.requires_grad = key.startswith(decoding)
-        meta, sets = tokens.load(data, str(source), checkpoints, ("train",), device=device)
+        meta, sets = loop.main_first(rt, lambda: tokens.load(data, str(source), checkpoints, ("train",), device=rt.device))
         train["inputs"] = {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"],
                            "tokenizer_step": meta["step"]}
         self.codes, self.motions = [], []
@@ -142,7 +142,7 @@ class DecoderTask(VQTask):
 def main(argv: list[str] | None = None) -> None:
     args, config, rt, name = loop.start(argv, __doc__, TRAIN_DEFAULTS, VQConfig, tokenizer=False)
     if config["train"]["frozen_encoder"]:
-        task = DecoderTask(config, config["train"], args.data, rt.device, args.checkpoints)
+        task = DecoderTask(config, config["train"], args.data, rt, args.checkpoints)
     else:
         task = VQTask(config, config["train"], args.data, rt.device)
     loop.run(task, config, args, rt, name, {"downsample": DOWNSAMPLE})
