@@ -93,9 +93,14 @@ def load_inputs(args, config: dict, rt: Runtime, splits=("train", "val")):
     meta, sets = main_first(rt, lambda: tokens.load(args.data, config["train"]["tokenizer"], args.checkpoints,
                                                      splits, device=rt.device))
     texts = main_first(rt, lambda: {split: textcache.ensure(args.data, split) for split in splits})
-    config["train"]["inputs"] = {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"],
-                      "tokenizer_step": meta["step"], "text_encoder": texts[splits[0]].meta["encoder"]}
+    config["train"]["inputs"] = {**tokens_record(meta), "text_encoder": texts[splits[0]].meta["encoder"]}
     return meta, sets, texts
+
+
+def tokens_record(meta: dict) -> dict:
+    """What a checkpoint records of the token cache it trained on (`meta`): the tokenizer, and its checkpoint's
+    sha256 (check_same_data, checkpoints.trained_on) and step."""
+    return {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"], "tokenizer_step": meta["step"]}
 
 
 def main_first(rt: Runtime, build):

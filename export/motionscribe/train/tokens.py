@@ -68,18 +68,24 @@ def pad_to_multiple(motion: np.ndarray, multiple: int = DOWNSAMPLE) -> np.ndarra
     return np.concatenate([motion, np.repeat(motion[-1:], extra, 0)]) if extra else motion
 
 
-@torch.no_grad()
-def encode_split(vq: MotionVQ, ds: MotionDataset, max_frames: int = MAX_FRAMES, batch_size: int = 64,
-                 device=None) -> TokenSet:
-    """Encode every piece of every item; pieces of equal padded length share a batch (so no padding
-    beyond the contract's repeat-last-frame ever reaches the convolutions)."""
-    vq = vq.to(device)
+def split_pieces(ds: MotionDataset, max_frames: int = MAX_FRAMES) -> tuple[list[np.ndarray], list[int]]:
+    """Every piece of every item of `ds`, in cache order: its motion padded to the downsample, and its item."""
     motions, owners = [], []
     for i in range(len(ds)):
         m = ds.motion(i)
         for s, e in pieces(len(m), max_frames):
             motions.append(pad_to_multiple(m[s:e]))
             owners.append(i)
+    return motions, owners
+
+
+@torch.no_grad()
+def encode_split(vq: MotionVQ, ds: MotionDataset, max_frames: int = MAX_FRAMES, batch_size: int = 64,
+                 device=None) -> TokenSet:
+    """Encode every piece of every item; pieces of equal padded length share a batch (so no padding
+    beyond the contract's repeat-last-frame ever reaches the convolutions)."""
+    vq = vq.to(device)
+    motions, owners = split_pieces(ds, max_frames)
     codes: list[np.ndarray | None] = [None] * len(motions)
     by_length: dict[int, list[int]] = {}
     for p, m in enumerate(motions):

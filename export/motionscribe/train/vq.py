@@ -13,6 +13,7 @@ generator trained on them decodes through it (a conv2d or joint2d decoder can th
 """
 from __future__ import annotations
 
+import itertools
 import random
 
 import numpy as np
@@ -90,7 +91,7 @@ class DecoderTask(VQTask):
     def __init__(self, config: dict, train: dict, data: str, rt, checkpoints: str):
         super().__init__(config, train, data, rt.device)
         source = resolve(train["frozen_encoder"], checkpoints)
-        frozen, state = load_tokenizer(source)
+        frozen, _ = load_tokenizer(source)
         differ = [f for f in ENCODER_FIELDS if getattr(frozen.config, f) != getattr(self.model.config, f)]
         if differ:
             raise SystemExit(f"{config['name']}: {', '.join(differ)} differ from the frozen encoder {source}'s")
@@ -103,15 +104,12 @@ class DecoderTask(VQTask):
         for key, parameter in self.model.named_parameters():
             parameter.requires_grad = key.startswith(decoding)
         meta, sets = loop.main_first(rt, lambda: tokens.load(data, str(source), checkpoints, ("train",), device=rt.device))
-        train["inputs"] = {"tokenizer": meta["tokenizer"], "tokenizer_sha256": meta["sha256"],
-                           "tokenizer_step": meta["step"]}
-        self.codes, self.motions = [], []
-        pieces = iter(sets["train"].codes)
-        for i in range(len(self.train_ds)):
-            m = self.train_ds.motion(i)
-            for s, e in tokens.pieces(len(m)):
-                self.codes.append(next(pieces))
-                self.motions.append(tokens.pad_to_multiple(m[s:e]))
+        train["inputs"] = loop.tokens_record(meta)
+        self.codes = sets["train"].codes
+        self.motions, _ = tokens.split_pieces(self.train_ds, meta["max_frames"])
+        if [len(m) for m in self.motions] != [len(c) * DOWNSAMPLE for c in self.codes]:
+            raise SystemExit(f"the token cache of {source} does not match the train split's pieces; rebuild it")
+        self.cum_lengths = list(itertools.accumulate(len(c) for c in self.codes))
         self.frozen_from = source
 
     def describe(self) -> str:
@@ -121,7 +119,7 @@ class DecoderTask(VQTask):
         """Pieces drawn in proportion to their length; a piece shorter than the window is padded (its last
         code and frame repeated) and its padding masked out of the loss."""
         n = self.train["window"] // DOWNSAMPLE
-        picks = rng.choices(range(len(self.codes)), weights=[len(c) for c in self.codes], k=self.train["batch"])
+        picks = rng.choices(range(len(self.codes)), cum_weights=self.cum_lengths, k=self.train["batch"])
         codes, motions, masks = [], [], []
         for p in picks:
             c, m = self.codes[p], self.motions[p]
