@@ -198,8 +198,8 @@ def check_pair(tokenizer, generator, *, kind: str | None = None, tokenizer_sha25
     tokenizer_sha256, where known), or a token cache's meta. generator: a generator checkpoint dict (its
     kind recorded, or `kind`) or a built generator (which records no sha256). Checked: the tokenizer
     checkpoint's sha256 against the one the generator recorded (same shapes, other codes: its tokens would
-    decode into the wrong motions; a decoder retrained over that checkpoint's frozen encoder passes), then codebook size, columns and, where the tokenizer side knows it
-    (a token cache), max_tokens."""
+    decode into the wrong motions; a decoder retrained over that checkpoint's frozen encoder passes), then
+    codebook size, columns and, where the tokenizer side knows it (a token cache), max_tokens."""
     have, want = _tokenizer_facts(tokenizer, tokenizer_sha256), _generator_facts(generator, kind)
     if want["sha256"] and have["sha256"] and want["sha256"] not in (have["sha256"], have.get("same_tokens_as")):
         raise error(f"{generator_name}: trained on the tokens of another tokenizer checkpoint (sha256 "

@@ -81,13 +81,17 @@ def round_module_weights(module: nn.Module, min_elements: int | None = None) -> 
     return rounded
 
 
+def _swap_initializer(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> None:
+    """Initializer `name` out; `<name>_int8` (codes) and `<name>_scale` in."""
+    graph.initializer.remove(next(init for init in graph.initializer if init.name == name))
+    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
+                              numpy_helper.from_array(scale, f"{name}_scale")])
+
+
 def store_int8(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> list[onnx.NodeProto]:
     """Replace initializer `name` by its int8 codes and scales; returns the Cast + Mul nodes that rebuild it
     under its old name (the caller puts them before the nodes that read it)."""
-    old = next(init for init in graph.initializer if init.name == name)
-    graph.initializer.remove(old)
-    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
-                              numpy_helper.from_array(scale, f"{name}_scale")])
+    _swap_initializer(graph, name, codes, scale)
     return [helper.make_node("Cast", [f"{name}_int8"], [f"{name}_cast"], to=onnx.TensorProto.FLOAT, name=f"{name}_Cast"),
             helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise")]
 
@@ -102,10 +106,7 @@ def store_int8_table(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale
     if scale.shape != (codes.shape[0], 1) or not all(
             node.op_type == "Gather" and list(node.input).index(name) == 0 and axis_zero(node) for node in readers):
         raise ValueError(f"{name}: a row-scaled table read only by Gather on axis 0 can gather before dequantising")
-    old = next(init for init in graph.initializer if init.name == name)
-    graph.initializer.remove(old)
-    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
-                              numpy_helper.from_array(scale, f"{name}_scale")])
+    _swap_initializer(graph, name, codes, scale)
     nodes = list(graph.node)
     del graph.node[:]
     for node in nodes:
