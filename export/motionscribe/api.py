@@ -169,6 +169,16 @@ class Bundle:
                                         seed=seed, settings=settings, kept=kept, editable=editable,
                                         max_tokens=gen["max_tokens"])
 
+    def encode(self, tokenizer_id: str, motion: np.ndarray) -> np.ndarray:
+        """A motion [T, 18, 2] (motion units) to its codes [ceil(T / downsample), columns], padded with its last
+        frame to a whole number of tokens as the motion contract asks."""
+        tok = self.tokenizer(tokenizer_id)
+        motion = np.asarray(motion, np.float32)
+        extra = -len(motion) % tok["downsample"]
+        padded = np.concatenate([motion, np.repeat(motion[-1:], extra, 0)]) if extra else motion
+        (codes,) = self.session(tok["encoder"]).run(None, {"motion": padded[None]})
+        return np.asarray(codes[0], np.int64).reshape(len(padded) // tok["downsample"], tok["columns"])
+
     def decode(self, tokenizer_id: str, tokens: np.ndarray) -> np.ndarray:
         tok = self.tokenizer(tokenizer_id)
         batch = tokens.reshape(1, -1) if tok["columns"] == 1 else tokens[None]

@@ -41,3 +41,15 @@ def test_auto_duration_ar_keeps_to_its_floor_and_seconds_become_tokens(bundle):
 def test_unknown_generator_names_the_ones_there_are(bundle):
     with pytest.raises(ValueError, match="no generator 'nope' \\(it has ar_conv2d, masked_joint2d\\)"):
         bundle.generate("a person bows", generator="nope")
+
+
+@pytest.mark.parametrize("case", GOLDEN["tokenizers"], ids=lambda t: t["id"])
+def test_encode_gives_the_golden_codes_and_pads_with_the_last_frame(bundle, case):
+    motion = np.asarray(case["encoder_input"]["data"], np.float32).reshape(case["encoder_input"]["shape"])[0]
+    columns = bundle.tokenizer(case["id"])["columns"]
+    codes = bundle.encode(case["id"], motion)
+    assert codes.shape == (len(motion) // 4, columns)
+    assert codes.reshape(-1).tolist() == case["encoder_tokens"]["data"]
+    short = motion[:13]                              # 13 frames: padded to 16 by repeating frame 12
+    padded = np.concatenate([short, np.repeat(short[-1:], 3, 0)])
+    assert bundle.encode(case["id"], short).tolist() == bundle.encode(case["id"], padded).tolist()

@@ -138,6 +138,17 @@ def run_row(row, sets: dict[str, ParaphraseSet], styled_prompts: list[dict], sty
     return out
 
 
+def merge_rows(rows: list[dict], previous: dict, order: list[str]) -> dict:
+    """`rows` joined by the rows of `previous` (an earlier run's document) they do not replace, in config order
+    (`order`); a row the config no longer names is dropped, as motionscribe.eval.generation's --merge drops it.
+    Returns the document's "rows", "dropped_rows" and "merged_rows_from" (the earlier runs kept rows came from)."""
+    ran = {r["key"] for r in rows}
+    kept = [r for r in previous["rows"] if r["key"] not in ran and r["key"] in order]
+    return {"rows": sorted(rows + kept, key=lambda r: order.index(r["key"])),
+            "dropped_rows": [r["key"] for r in previous["rows"] if r["key"] not in ran and r["key"] not in order],
+            "merged_rows_from": sorted({*previous.get("merged_rows_from", []), previous["created"]}) if kept else []}
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--config", type=Path, default=CONFIG_DIR / "generation_eval.json")
@@ -221,11 +232,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     if args.merge and args.out.exists():
         previous = json.loads(args.out.read_text())
-        ran = {r["key"] for r in rows}
-        order = list(config["rows"])
-        document["rows"] = sorted(rows + [r for r in previous["rows"] if r["key"] not in ran], key=lambda r: order.index(r["key"]))
-        document["merged_rows_from"] = sorted({*previous.get("merged_rows_from", []), previous["created"]}) \
-            if any(r["key"] not in ran for r in previous["rows"]) else []
+        document.update(merge_rows(rows, previous, list(config["rows"])))
     write_results(document, args.out)
     from .free_text_tables import EXAMPLES_FILE, write_outputs
 
