@@ -7,7 +7,9 @@ web) constant-folds at session creation. Inference then runs the plain fp32 grap
 from a file about a quarter the size. Activations stay fp32.
 
 Two uses:
-- the text encoder (text/export.py) rounds and stores the fp32 MiniLM graph's weights directly;
+- the text encoder (text/export.py) rounds and stores the fp32 MiniLM graph's weights directly, its matrices
+  as 8-bit MatMulNBits (store_int8_matmul: nothing folded at session creation) and its embedding tables as
+  int8 rows gathered before dequantising (store_int8_table);
 - a trained model is rounded in torch (round_module_weights) before its export, so evaluations and the
   shipped graphs hold the same values; export then stores every initializer already on such a grid as int8
   (store_rounded_initializers), which changes no value, so it is run on every export: a graph whose weights
@@ -119,6 +121,47 @@ def store_int8_table(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale
             helper.make_node("Gather", [f"{name}_scale", rows], [f"{out}_scale"], axis=0, name=f"{node.name}_scales"),
             helper.make_node("Cast", [f"{out}_int8"], [f"{out}_cast"], to=onnx.TensorProto.FLOAT, name=f"{node.name}_Cast"),
             helper.make_node("Mul", [f"{out}_cast", f"{out}_scale"], [out], name=f"{node.name}_Dequantise")])
+
+
+MATMUL_NBITS_DOMAIN = "com.microsoft"
+NBITS_ZERO_POINT = 128          # MatMulNBits' default zero point at 8 bits: stored byte = code + 128
+
+
+def nbits_block(k: int, largest: int = 128) -> int:
+    """The largest power-of-two block size in 16..largest that divides k (MatMulNBits quantises along K in blocks)."""
+    block = largest
+    while block >= 16:
+        if k % block == 0:
+            return block
+        block //= 2
+    raise ValueError(f"no MatMulNBits block size in 16..{largest} divides K = {k}")
+
+
+def store_int8_matmul(model: onnx.ModelProto, name: str, codes: np.ndarray, scale: np.ndarray) -> None:
+    """Replace MatMul weight `name` (B [K, N], read only as MatMul input 1; scale [1, N]) by onnxruntime's
+    MatMulNBits at 8 bits: each stored byte is code + 128 (its default zero point) and every block of a column
+    carries that column's scale, so the weights are store_int8's values exactly, computed in float32
+    (accuracy_level 1). Unlike Cast + Mul there is nothing to constant-fold: onnxruntime-web's session creation
+    no longer rebuilds the float32 matrices (most of MiniLM's session creation in WASM)."""
+    graph = model.graph
+    readers = [node for node in graph.node if name in node.input]
+    k, n = codes.shape
+    if scale.shape != (1, n) or not all(node.op_type == "MatMul" and list(node.input).index(name) == 1 for node in readers):
+        raise ValueError(f"{name}: a column-scaled weight read only as MatMul's B can be stored as MatMulNBits")
+    block = nbits_block(k)
+    stored = (codes.astype(np.int16).T + NBITS_ZERO_POINT).astype(np.uint8).reshape(n, k // block, block)
+    scales = np.repeat(scale.reshape(n, 1), k // block, 1).reshape(-1).astype(np.float32)
+    graph.initializer.remove(next(init for init in graph.initializer if init.name == name))
+    graph.initializer.extend([numpy_helper.from_array(stored, f"{name}_nbits"),
+                              numpy_helper.from_array(scales, f"{name}_nbits_scale")])
+    for node in readers:
+        replacement = helper.make_node("MatMulNBits", [node.input[0], f"{name}_nbits", f"{name}_nbits_scale"],
+                                       list(node.output), name=f"{node.name}_nbits", domain=MATMUL_NBITS_DOMAIN,
+                                       K=k, N=n, bits=8, block_size=block, accuracy_level=1)
+        graph.node.insert(list(graph.node).index(node), replacement)
+        graph.node.remove(node)
+    if not any(o.domain == MATMUL_NBITS_DOMAIN for o in model.opset_import):
+        model.opset_import.append(helper.make_opsetid(MATMUL_NBITS_DOMAIN, 1))
 
 
 def prepend_nodes(graph: onnx.GraphProto, nodes: list[onnx.NodeProto]) -> None:

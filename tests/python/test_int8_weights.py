@@ -177,3 +177,55 @@ def test_a_table_read_by_anything_but_a_row_gather_is_refused():
         [helper.make_tensor_value_info("y", onnx.TensorProto.FLOAT, [1, 4])], [numpy_helper.from_array(table, "table")])
     with pytest.raises(ValueError, match="read only by Gather on axis 0"):
         int8_weights.store_int8_table(graph, "table", *symmetric_int8(table, 0))
+
+
+def _matmul_model(weight: np.ndarray, as_nbits: bool) -> onnx.ModelProto:
+    from onnx import helper, numpy_helper
+
+    k, n = weight.shape
+    graph = helper.make_graph(
+        [helper.make_node("MatMul", ["x", "w"], ["y"], name="project")], "project",
+        [helper.make_tensor_value_info("x", onnx.TensorProto.FLOAT, ["B", "L", k])],
+        [helper.make_tensor_value_info("y", onnx.TensorProto.FLOAT, ["B", "L", n])], [numpy_helper.from_array(weight, "w")])
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    codes, scale = symmetric_int8(weight, 1)
+    if as_nbits:
+        int8_weights.store_int8_matmul(model, "w", codes, scale)
+    else:
+        int8_weights.prepend_nodes(model.graph, int8_weights.store_int8(model.graph, "w", codes, scale))
+    onnx.checker.check_model(model)
+    return model
+
+
+def test_a_matmul_weight_as_nbits_computes_the_int8_values_and_nothing_rebuilds_it_as_float(tmp_path):
+    """store_int8_matmul's MatMulNBits gives store_int8's MatMul (float32 sums in another order), and
+    onnxruntime's optimised graph keeps it 8-bit, where store_int8's Cast + Mul is folded into a float32 matrix."""
+    import onnxruntime as ort
+    from onnx import numpy_helper
+
+    rng = np.random.default_rng(1)
+    weight = rng.normal(0, 1, (384, 40)).astype(np.float32)             # K = 384: blocks of 128
+    x = rng.normal(0, 1, (2, 3, 384)).astype(np.float32)
+    outputs, float_matrices = [], []
+    for as_nbits in (False, True):
+        path = tmp_path / f"matmul_{as_nbits}.onnx"
+        onnx.save(_matmul_model(weight, as_nbits), str(path))
+        options = ort.SessionOptions()
+        options.optimized_model_filepath = str(tmp_path / f"optimised_{as_nbits}.onnx")
+        (y,) = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"]).run(None, {"x": x})
+        outputs.append(y)
+        optimised = onnx.load(options.optimized_model_filepath)
+        float_matrices.append([i.name for i in optimised.graph.initializer
+                               if i.data_type == onnx.TensorProto.FLOAT and numpy_helper.to_array(i).size == weight.size])
+    np.testing.assert_allclose(outputs[1], outputs[0], rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(outputs[1], x @ int8_weights.dequantise(*symmetric_int8(weight, 1)), rtol=1e-4, atol=1e-3)
+    assert float_matrices[0] and not float_matrices[1]
+
+
+def test_nbits_blocks_divide_k_and_other_readers_are_refused():
+    assert [int8_weights.nbits_block(k) for k in (384, 1536, 48, 16)] == [128, 128, 16, 16]
+    with pytest.raises(ValueError, match="no MatMulNBits block size"):
+        int8_weights.nbits_block(40)
+    model = _matmul_model(np.ones((32, 4), np.float32), as_nbits=False)   # w is now read by a Cast, not a MatMul
+    with pytest.raises(ValueError, match="read only as MatMul's B"):
+        int8_weights.store_int8_matmul(model, "w_int8", *symmetric_int8(np.ones((32, 4), np.float32), 1))

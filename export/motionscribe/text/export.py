@@ -8,10 +8,12 @@ activation to uint8 with one scale per tensor, and MiniLM's feed-forward activat
 channels, so per-tensor activation scales cost sentence-embedding cosine (measured 0.972 per-tensor,
 0.989 per-channel weights, on motion captions; the contract asks >= 0.995). Storing only the weights as
 int8 (symmetric, one scale per output channel; the word-embedding table one scale per row) keeps
-activations in fp32: cosine stays >= 0.999. The graph dequantises the matrices with Cast + Mul on
-initializers, which onnxruntime (native and web) constant-folds at session creation, so inference runs the
-plain fp32 MatMuls (no MatMulInteger / DynamicQuantizeLinear kernels needed) from a file a quarter of the
-size; the embedding tables gather their int8 rows first and dequantise only those (int8_weights.store_int8_table).
+activations in fp32: cosine stays >= 0.999. The matrices are onnxruntime's MatMulNBits at 8 bits computing in
+float32 (int8_weights.store_int8_matmul; no MatMulInteger / DynamicQuantizeLinear), from a file a quarter of
+the size. They were Cast + Mul on initializers, which onnxruntime constant-folds into float32 matrices at
+every session creation: most of the text encoder's creation in onnxruntime-web, the largest part of a second
+visit's start. The embedding tables gather their int8 rows first and dequantise only those
+(int8_weights.store_int8_table).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import torch
 from onnx import numpy_helper
 
 from motionscribe.checksum import sha256_file
-from motionscribe.int8_weights import prepend_nodes, store_int8, store_int8_table, symmetric_int8
+from motionscribe.int8_weights import store_int8_matmul, store_int8_table, symmetric_int8
 from motionscribe.paths import MODELS_DIR, REPO_ROOT
 from motionscribe.text.minilm import HIDDEN_SIZE, MAX_TOKENS, NAME, load_encoder, model_dir
 
@@ -71,18 +73,16 @@ def large_weights(model: onnx.ModelProto) -> dict[str, int]:
 
 
 def quantise_weights(model: onnx.ModelProto) -> onnx.ModelProto:
-    """Replace large MatMul weights (per output column) by int8 + Cast + Mul, and Gather tables (per row) by
+    """Replace large MatMul weights (per output column) by 8-bit MatMulNBits, and Gather tables (per row) by
     int8 rows gathered, then Cast + Mul."""
     graph = model.graph
     initializers = {init.name: init for init in graph.initializer}
-    dequantise_nodes = []
     for name, axis in large_weights(model).items():
         stored = symmetric_int8(numpy_helper.to_array(initializers[name]), axis)
         if axis == 0:
             store_int8_table(graph, name, *stored)
         else:
-            dequantise_nodes += store_int8(graph, name, *stored)
-    prepend_nodes(graph, dequantise_nodes)
+            store_int8_matmul(model, name, *stored)
     onnx.checker.check_model(model)
     return model
 
@@ -147,7 +147,7 @@ def write_browser_bundle(fp32_path: Path, bundle_dir: Path) -> dict:
     info = {
         "manifest_entry": entry,
         "quantisation": "weight-only int8, symmetric, per output channel (MatMul) / per row (embedding table); "
-                        "Cast+Mul dequantisation, constant-folded by onnxruntime (MatMul), of the gathered rows (tables)",
+                        "MatMulNBits at 8 bits computing in float32 (MatMul), Cast+Mul of the gathered rows (tables)",
         "licence": "Apache-2.0 (see NOTICE, LICENSE)",
     }
     # manifest_entry: a manifest's text_encoder entry, paths relative to this folder (bundles prefix their own).
