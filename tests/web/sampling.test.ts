@@ -1,8 +1,10 @@
 // The seeded sampler against the Python goldens (tests/fixtures/golden/sampling.json): ids must match exactly.
 import { readFileSync } from 'node:fs';
+import fc from 'fast-check';
 import { describe, expect, it } from 'vitest';
 import {
-  autoLength, draw, maskedCount, minAutoTokens, mulberry32, sampleAutoregressive, sampleMasked, type SamplingOptions,
+  autoLength, draw, maskedCount, minAutoTokens, mulberry32, probabilityOf, sampleAutoregressive, sampleMasked, softmax,
+  topIds, type SamplingOptions,
 } from '../../web/engine/sampling';
 
 interface Settings { temperature: number; top_k: number; top_p: number; guidance_scale: number; steps?: number }
@@ -124,5 +126,24 @@ describe('sampler guards', () => {
     const spec = { length: 2, columns: 1, codebookSize: 4, maskId: 4, steps: 2, kept: null, editable: Uint8Array.from([1, 0]) };
     await expect(sampleMasked(spec, options({ temperature: 1, top_k: 0, top_p: 1, guidance_scale: 1 }), mulberry32(0),
       async () => ({ cond: new Float32Array(8), uncond: null }))).rejects.toThrow(/kept tokens/);
+  });
+});
+
+// The shortcuts the masked sampler takes per position, against the contract's letter on rows full of ties.
+describe('sampler shortcuts', () => {
+  const tiedRow = fc.array(fc.constantFrom(-Infinity, -2.5, 0, 0.5, 1, 3), { minLength: 1, maxLength: 40 });
+  it('topIds is the first k ids ranked by value descending, ties by lower id', () => {
+    fc.assert(fc.property(tiedRow, fc.nat(45), (row, k) => {
+      const take = Math.min(Math.max(k, 1), row.length);
+      const ranked = row.map((_, i) => i).sort((a, b) => (row[b] - row[a]) || (a - b));
+      expect(Array.from(topIds(row, take))).toEqual(ranked.slice(0, take));
+    }), { seed: 2201, numRuns: 500 });
+  });
+  it('probabilityOf is softmax at one id, to the bit', () => {
+    const finiteSomewhere = tiedRow.filter((row) => row.some((v) => v !== -Infinity));
+    fc.assert(fc.property(finiteSomewhere, fc.nat(39), (row, at) => {
+      const token = at % row.length;
+      expect(probabilityOf(row, token)).toBe(softmax(row)[token]);
+    }), { seed: 2202, numRuns: 500 });
   });
 });

@@ -59,10 +59,42 @@ export function softmax(l: Row): Float64Array {
   return p;
 }
 
+/** The probability softmax(l) gives id `token`: the same float64 sum and division, without the array. */
+export function probabilityOf(l: Row, token: number): number {
+  let max = -Infinity;
+  for (let i = 0; i < l.length; i++) if (l[i] > max) max = l[i];
+  let sum = 0;
+  for (let i = 0; i < l.length; i++) sum += l[i] === -Infinity ? 0 : Math.exp(l[i] - max);
+  return (l[token] === -Infinity ? 0 : Math.exp(l[token] - max)) / sum;
+}
+
 /** Ids sorted by value descending, ties by lower id first. */
 function rankDescending(values: Row): number[] {
   const ids = Array.from({ length: values.length }, (_, i) => i);
   return ids.sort((a, b) => (values[b] - values[a]) || (a - b));
+}
+
+/**
+ * The first k ids of rankDescending(values), found by insertion into a k-long list (the masked sampler draws
+ * each of its hundreds of positions from a top-k of 128: sorting every row was most of its time).
+ */
+export function topIds(values: Row, k: number): Int32Array {
+  const ids = new Int32Array(k);
+  const kept = new Float64Array(k);
+  let n = 0;
+  for (let i = 0; i < values.length; i++) {
+    const v = values[i];
+    // A later id ranks below every earlier id of the same value, hence the strict comparisons.
+    if (n === k && !(v > kept[k - 1])) continue;
+    let j = n < k ? n++ : k - 1;
+    for (; j > 0 && v > kept[j - 1]; j--) {
+      kept[j] = kept[j - 1];
+      ids[j] = ids[j - 1];
+    }
+    kept[j] = v;
+    ids[j] = i;
+  }
+  return ids;
 }
 
 /**
@@ -74,9 +106,8 @@ export function sampleGuided(guided: Float64Array, opts: SamplingOptions, rng: R
   const l = new Float64Array(guided.length);
   for (let i = 0; i < l.length; i++) l[i] = guided[i] / opts.temperature;
   if (opts.topK > 0 && opts.topK < l.length) {
-    const keep = rankDescending(l).slice(0, opts.topK);
     const kept = new Uint8Array(l.length);
-    for (const id of keep) kept[id] = 1;
+    for (const id of topIds(l, opts.topK)) kept[id] = 1;
     for (let i = 0; i < l.length; i++) if (!kept[i]) l[i] = -Infinity;
   }
   if (opts.topP < 1) {
@@ -245,7 +276,7 @@ export async function sampleMasked(
       const l = guide(cond.subarray(i * K, (i + 1) * K), uncond ? uncond.subarray(i * K, (i + 1) * K) : null, opts.guidance);
       const token = sampleGuided(l, opts, rng);
       ids[i] = token;
-      score[i] = softmax(l)[token];
+      score[i] = probabilityOf(l, token);
       maskedThisStep[i] = 1;
     }
     for (const i of editable) if (!maskedThisStep[i]) score[i] = Infinity;
