@@ -76,7 +76,7 @@ export function spread(values) {
 }
 
 /** Operators whose arithmetic the FLOPs count and the MatMul rate cover. */
-export const COMPUTE_OPS = ['MatMul', 'MatMulInteger', 'Gemm', 'Conv', 'ConvTranspose', 'FusedMatMul', 'FusedConv', 'FusedGemm'];
+export const COMPUTE_OPS = ['MatMul', 'MatMulInteger', 'MatMulNBits', 'Gemm', 'Conv', 'ConvTranspose', 'FusedMatMul', 'FusedConv', 'FusedGemm'];
 
 /** The share of a graph's node time (a profile: operator -> share) spent in COMPUTE_OPS. */
 export function computeShare(profile) {

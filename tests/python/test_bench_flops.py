@@ -47,6 +47,19 @@ def test_counts_matmul_gemm_conv_and_conv_transpose_by_hand():
     assert counted["weight_bytes"] == sum(v.nbytes for v in inits.values())
 
 
+def test_matmul_nbits_counts_as_the_matmul_it_replaces():
+    """The text encoder's matrices are MatMulNBits (B packed, K an attribute): the same FLOPs as the MatMul."""
+    from motionscribe.int8_weights import store_int8_matmul, symmetric_int8
+
+    w = np.linspace(-1, 1, 32 * 4, dtype=np.float32).reshape(32, 4)
+    model = _model([helper.make_node("MatMul", ["x", "w"], ["y"])],
+                   [helper.make_tensor_value_info("x", TensorProto.FLOAT, ["a", 32])],
+                   [helper.make_tensor_value_info("y", TensorProto.FLOAT, None)], {"w": w})
+    store_int8_matmul(model, "w", *symmetric_int8(w, 1))
+    counted = flops.count(model, {"x": np.ones((3, 32), np.float32)})
+    assert counted["by_op"] == {"MatMulNBits": 2 * 3 * 4 * 32}
+
+
 def test_weight_bytes_leave_out_embedding_tables():
     table, w = np.ones((100, 8), np.float32), np.ones((8, 4), np.float32)
     model = _model([helper.make_node("Gather", ["table", "ids"], ["e"]), helper.make_node("MatMul", ["e", "w"], ["y"])],

@@ -1,5 +1,5 @@
 """Arithmetic per graph run, counted from the ONNX graph's own MatMul, Gemm, Conv and ConvTranspose nodes
-(MatMulInteger, the int8 text encoder's, counted alike) at concrete input shapes.
+(MatMulInteger and MatMulNBits, the int8 text encoder's, counted alike) at concrete input shapes.
 
 Shapes behind Reshape and friends are not always known statically, so the counter runs the graph once with
 ONNX Runtime (optimisations off, so every node survives) and every operand of those nodes exposed as a graph
@@ -16,7 +16,7 @@ import onnx
 import onnx.numpy_helper
 import onnxruntime as ort
 
-COUNTED = ("MatMul", "MatMulInteger", "Gemm", "Conv", "ConvTranspose")
+COUNTED = ("MatMul", "MatMulInteger", "MatMulNBits", "Gemm", "Conv", "ConvTranspose")
 
 
 def _attribute(node: onnx.NodeProto, name: str, default):
@@ -32,6 +32,8 @@ def node_flops(op: str, inputs: list[tuple[int, ...]], output: tuple[int, ...], 
         a = inputs[0]
         k = a[-1] if len(a) >= 1 else 1
         return 2 * prod(output) * k
+    if op == "MatMulNBits":                    # B is packed: K is the node's attribute
+        return 2 * prod(output) * _attribute(node, "K", 0)
     if op == "Gemm":
         trans_a = _attribute(node, "transA", 0) if node is not None else 0
         a = inputs[0]
