@@ -141,8 +141,8 @@ def store_int8_matmul(model: onnx.ModelProto, name: str, codes: np.ndarray, scal
     """Replace MatMul weight `name` (B [K, N], read only as MatMul input 1; scale [1, N]) by onnxruntime's
     MatMulNBits at 8 bits: each stored byte is code + 128 (its default zero point) and every block of a column
     carries that column's scale, so the weights are store_int8's values exactly, computed in float32
-    (accuracy_level 1). Unlike Cast + Mul there is nothing to constant-fold: onnxruntime-web's session creation
-    no longer rebuilds the float32 matrices (most of MiniLM's session creation in WASM)."""
+    (accuracy_level 1). Unlike Cast + Mul there is nothing to constant-fold: session creation builds no float32
+    matrices, at the price of dequantising blocks on every run (docs/evaluation.md measures both)."""
     graph = model.graph
     readers = [node for node in graph.node if name in node.input]
     k, n = codes.shape

@@ -11,9 +11,9 @@ int8 (symmetric, one scale per output channel; the word-embedding table one scal
 activations in fp32: cosine stays >= 0.999. The matrices are onnxruntime's MatMulNBits at 8 bits computing in
 float32 (int8_weights.store_int8_matmul; no MatMulInteger / DynamicQuantizeLinear), from a file a quarter of
 the size. They were Cast + Mul on initializers, which onnxruntime constant-folds into float32 matrices at
-every session creation: most of the text encoder's creation in onnxruntime-web, the largest part of a second
-visit's start. The embedding tables gather their int8 rows first and dequantise only those
-(int8_weights.store_int8_table).
+every session creation: the page starts sooner and holds 8-bit matrices, each caption's run costs more
+(docs/evaluation.md gives the trade). The embedding tables gather their int8 rows first and dequantise only
+those (int8_weights.store_int8_table).
 """
 
 from __future__ import annotations
