@@ -74,9 +74,11 @@ export class Engine {
     const understanding = timed('understanding', () => loadUnderstanding(manifest, manifestLocation, files.asLoader())).then((u) => { engine.understanding = u; });
     const textModel = timed('text encoder', async () => {
       const spec = manifest.text_encoder;
-      const [tokenizerFiles, bytes] = await Promise.all([engine.readTokenizerFiles(), engine.readFile(spec.onnx.file)]);
-      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles, files.fromCache(bytes));
-      files.keep(spec.onnx.file, bytes);
+      const tokenizerFiles = engine.readTokenizerFiles();
+      const bytes = engine.readFile(spec.onnx.file);
+      engine.text = await TextEncoderModel.create(manifest, loader.folderOf(manifestLocation), bytes, tokenizerFiles,
+        (read) => files.fromCache(read));
+      files.keep(spec.onnx.file, await bytes);
     });
     await Promise.all([textModel, understanding, models]);
     return engine;

@@ -117,16 +117,19 @@ export class TextEncoderModel {
   ) {}
 
   /**
-   * `tokenizerFiles`: the tokenizer folder's files by name, already read (loadTextTokenizer). `checked`: the graph's
-   * bytes came from the cache under the manifest's sha256, so they are not hashed again (createSession).
+   * `tokenizerFiles`: the tokenizer folder's files by name, as they are read (loadTextTokenizer). `onnxBytes`: the
+   * graph's, as they are read. Each half starts when its own files are in: the tokenizer is built while the graph,
+   * twenty times larger, is still downloading. `checked(bytes)`: the graph's bytes came from the cache under the
+   * manifest's sha256, so they are not hashed again (createSession).
    */
-  static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Uint8Array,
-    tokenizerFiles?: ReadonlyMap<string, Uint8Array>, checked = false): Promise<TextEncoderModel> {
+  static async create(manifest: Manifest, bundleFolder: string, onnxBytes: Promise<Uint8Array>,
+    tokenizerFiles: Promise<ReadonlyMap<string, Uint8Array> | undefined> = Promise.resolve(undefined),
+    checked: (bytes: Uint8Array) => boolean = () => false): Promise<TextEncoderModel> {
     const spec = manifest.text_encoder;
     const folder = tokenizerFolder(bundleFolder, spec.tokenizer_dir);
     const [tokenizer, session] = await Promise.all([
-      timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, tokenizerFiles)),
-      createSession(onnxBytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO, checked),
+      tokenizerFiles.then((files) => timed('text tokenizer', () => loadTextTokenizer(folder.root, folder.name, files))),
+      onnxBytes.then((bytes) => createSession(bytes, spec.onnx, 'text encoder', TEXT_ENCODER_IO, checked(bytes))),
     ]);
     return new TextEncoderModel(tokenizer, session, spec.max_tokens, spec.hidden_size);
   }
