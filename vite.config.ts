@@ -7,6 +7,7 @@ import react from '@vitejs/plugin-react';
 import { VitePWA } from 'vite-plugin-pwa';
 import { contentSecurityPolicy } from './scripts/lib/csp.mjs';
 import { precompiledAjv } from './scripts/lib/precompiled-ajv.mjs';
+import { precompressedFiles } from './scripts/lib/precompressed.mjs';
 
 // Cross-origin isolation lets ORT use SharedArrayBuffer threads; everything we load is same-origin.
 const isolationHeaders = {
@@ -81,7 +82,7 @@ function serviceWorker(): Plugin[] {
 
 export default defineConfig({
   // Ajv's validators compiled at build time: the policy has no 'unsafe-eval' (scripts/lib/precompiled-ajv.mjs).
-  plugins: [react(), ortWasm(), cspMeta(), precompiledAjv(), serviceWorker()],
+  plugins: [react(), ortWasm(), cspMeta(), precompiledAjv(), serviceWorker(), precompressedFiles()],
   // ORT's "extern wasm" builds load ort-wasm-simd-threaded.{mjs,wasm} from wasmPaths at run time instead of
   // embedding `new URL('*.wasm', import.meta.url)`, which would make Vite emit extra 14-27 MB copies.
   resolve: { conditions: ['onnxruntime-web-use-extern-wasm', ...defaultClientConditions] },
