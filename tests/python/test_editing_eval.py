@@ -5,27 +5,20 @@ import math
 
 import numpy as np
 import pytest
-import torch
 
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import editing as study
 from motionscribe.eval import motion_views as views
 from motionscribe.eval.editing_tables import editing_markdown
-from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.paths import MODELS_DIR
 from motionscribe.skeleton import JOINTS
 
-from hashed_text import hashed_text
+from tiny_world import swaying_clip, tiny_evaluator
 
 CONTENTS = ["walk", "run", "wave-left-hand", "raise-up-both-hands", "bow"]
 CAPTIONS = {"walk": ["a person walks forward", "someone turns left while walking"], "run": ["a person runs"],
             "wave-left-hand": ["a person waves the left hand."], "raise-up-both-hands": ["someone raises both hands"],
             "bow": ["a person bows politely"]}
-
-
-class HashedSentences:
-    def encode(self, texts):
-        return hashed_text(list(texts))[2]
 
 
 @pytest.fixture(scope="module")
@@ -35,18 +28,13 @@ def world(tmp_path_factory):
     motions, visibles, entries = {}, {}, []
     for c in range(10):
         content, frames = CONTENTS[c % len(CONTENTS)], 40 + 7 * c
-        t = np.arange(frames, dtype=np.float32)[:, None, None] / 20.0
-        m = rng.normal(0, 0.3, (1, 18, 2)) + 0.1 * np.sin(2 * math.pi * (0.4 + 0.1 * c) * t)
         key = f"clip{c}"
-        motions[key], visibles[key] = m.astype(np.float32), np.ones((frames, 18), np.uint8)
+        motions[key], visibles[key] = swaying_clip(rng, c, frames), np.ones((frames, 18), np.uint8)
         entries.append({"block": key, "id": key, "source_id": key, "mirror": False, "yaw": 0, "content": content,
                         "style": "normal", "dataset": 0, "split": "test" if c < 8 else "train",
                         "captions": CAPTIONS[content]})
     write_dataset(root / "ds", entries, motions, visibles, {"fps": 20, "joints": 18})
-    torch.manual_seed(0)
-    weights = root / "evaluator.safetensors"
-    save_weights(EvaluatorModel(EvaluatorConfig(width=32, layers=1, heads=2, embed_dim=16, text_hidden=32)), weights)
-    return {"data": root / "ds", "evaluator": Evaluator(weights, sentence_encoder=HashedSentences())}
+    return {"data": root / "ds", "evaluator": tiny_evaluator(root)}
 
 
 def test_the_study_runs_on_the_fixture_bundle(world):

@@ -25,16 +25,12 @@ from motionscribe.sampling import SamplerSettings
 from motionscribe.train import textcache
 
 from hashed_text import hashed_encoder, hashed_text
+from tiny_world import HashedSentences
 
 torch.set_num_threads(1)
 REPO = config_path("x").parents[2]
 CONTENTS = ["walk", "bow", "wave-left-hand", "run"]
 PHRASES = {"walk": "walks forward", "bow": "bows politely", "wave-left-hand": "waves the left hand", "run": "runs"}
-
-
-class HashedSentences:
-    def encode(self, texts):
-        return hashed_text(list(texts))[2]
 
 
 def _dataset(root):

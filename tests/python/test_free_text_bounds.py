@@ -1,28 +1,20 @@
 """The free-text bounds study (motionscribe.eval.free_text_bounds) end to end on the fixture bundle, a tiny
 synthetic train split and a tiny random evaluator (tiny sizes: this checks the code, not the figures), and its
 seeding on the fixture generators: what is kept or given as prefix is the clip's, code for code."""
-import math
 
 import numpy as np
 import pytest
-import torch
 
 from motionscribe.api import Bundle
 from motionscribe.data.store import write_dataset
 from motionscribe.eval import free_text_bounds as study
-from motionscribe.eval.evaluator import Evaluator, EvaluatorConfig, EvaluatorModel, save_weights
 from motionscribe.paths import MODELS_DIR
 from motionscribe.sampling import SamplerSettings
 
-from hashed_text import hashed_text
+from tiny_world import swaying_clip, tiny_evaluator
 
 CAPTIONS = [["a person walks forward"], ["a person runs", "someone runs fast"], ["a person bows politely"],
             ["a person waves the left hand."]]
-
-
-class HashedSentences:
-    def encode(self, texts):
-        return hashed_text(list(texts))[2]
 
 
 @pytest.fixture(scope="module")
@@ -37,18 +29,14 @@ def world(tmp_path_factory):
     motions, visibles, entries = {}, {}, []
     for c in range(8):
         frames = 30 + 9 * c
-        t = np.arange(frames, dtype=np.float32)[:, None, None] / 20.0
         key = f"clip{c}"
-        motions[key] = (rng.normal(0, 0.3, (1, 18, 2)) + 0.1 * np.sin(2 * math.pi * (0.4 + 0.1 * c) * t)).astype(np.float32)
+        motions[key] = swaying_clip(rng, c, frames)
         visibles[key] = np.ones((frames, 18), np.uint8)
         entries.append({"block": key, "id": key, "source_id": key, "mirror": False, "yaw": 0, "content": "walk",
                         "style": "normal", "dataset": 0, "split": "train" if c < 6 else "test",
                         "captions": CAPTIONS[c % len(CAPTIONS)]})
     write_dataset(root / "ds", entries, motions, visibles, {"fps": 20, "joints": 18})
-    torch.manual_seed(0)
-    weights = root / "evaluator.safetensors"
-    save_weights(EvaluatorModel(EvaluatorConfig(width=32, layers=1, heads=2, embed_dim=16, text_hidden=32)), weights)
-    return {"data": root / "ds", "evaluator": Evaluator(weights, sentence_encoder=HashedSentences())}
+    return {"data": root / "ds", "evaluator": tiny_evaluator(root)}
 
 
 def test_the_study_runs_on_the_fixture_bundle(world):

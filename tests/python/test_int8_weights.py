@@ -143,25 +143,29 @@ def _lookup_graph(table: np.ndarray, stored_as_table: bool) -> onnx.ModelProto:
     return model
 
 
-def test_a_table_gathers_its_int8_rows_and_nothing_rebuilds_it_as_float(tmp_path):
-    """store_int8_table gives store_int8's values exactly, and onnxruntime's optimised graph keeps the table
-    int8 (store_int8's Cast + Mul is folded into a float32 table at session creation)."""
+def _run_optimised(tmp_path, name, model, feeds, size):
+    """The model's only output on feeds, and the names of the float32 initializers of `size` values left in the
+    graph onnxruntime optimised it into (a float32 copy of an int8 weight, folded at session creation)."""
     import onnxruntime as ort
     from onnx import numpy_helper
 
+    path = tmp_path / f"{name}.onnx"
+    onnx.save(model, str(path))
+    options = ort.SessionOptions()
+    options.optimized_model_filepath = str(tmp_path / f"optimised_{name}.onnx")
+    (output,) = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"]).run(None, feeds)
+    optimised = onnx.load(options.optimized_model_filepath)
+    return output, [i.name for i in optimised.graph.initializer
+                    if i.data_type == onnx.TensorProto.FLOAT and numpy_helper.to_array(i).size == size]
+
+
+def test_a_table_gathers_its_int8_rows_and_nothing_rebuilds_it_as_float(tmp_path):
+    """store_int8_table gives store_int8's values exactly, and onnxruntime's optimised graph keeps the table
+    int8 (store_int8's Cast + Mul is folded into a float32 table at session creation)."""
     table = np.random.default_rng(0).normal(0, 1, (300, 16)).astype(np.float32)
     ids = np.array([[0, 5, 299, 5]], np.int64)
-    outputs, float_tables = [], []
-    for stored_as_table in (False, True):
-        path = tmp_path / f"table_{stored_as_table}.onnx"
-        onnx.save(_lookup_graph(table, stored_as_table), str(path))
-        options = ort.SessionOptions()
-        options.optimized_model_filepath = str(tmp_path / f"optimised_{stored_as_table}.onnx")
-        (rows,) = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"]).run(None, {"ids": ids})
-        outputs.append(rows)
-        optimised = onnx.load(options.optimized_model_filepath)
-        float_tables.append([i.name for i in optimised.graph.initializer
-                             if i.data_type == onnx.TensorProto.FLOAT and numpy_helper.to_array(i).size == table.size])
+    outputs, float_tables = zip(*(_run_optimised(tmp_path, f"table_{stored_as_table}", _lookup_graph(table, stored_as_table),
+                                                 {"ids": ids}, table.size) for stored_as_table in (False, True)))
     np.testing.assert_array_equal(outputs[0], outputs[1])
     np.testing.assert_allclose(outputs[1][0], table[ids[0]], atol=np.abs(table).max() / 127)
     assert float_tables[0] and not float_tables[1]
@@ -200,23 +204,11 @@ def _matmul_model(weight: np.ndarray, as_nbits: bool) -> onnx.ModelProto:
 def test_a_matmul_weight_as_nbits_computes_the_int8_values_and_nothing_rebuilds_it_as_float(tmp_path):
     """store_int8_matmul's MatMulNBits gives store_int8's MatMul (float32 sums in another order), and
     onnxruntime's optimised graph keeps it 8-bit, where store_int8's Cast + Mul is folded into a float32 matrix."""
-    import onnxruntime as ort
-    from onnx import numpy_helper
-
     rng = np.random.default_rng(1)
     weight = rng.normal(0, 1, (384, 40)).astype(np.float32)             # K = 384: blocks of 128
     x = rng.normal(0, 1, (2, 3, 384)).astype(np.float32)
-    outputs, float_matrices = [], []
-    for as_nbits in (False, True):
-        path = tmp_path / f"matmul_{as_nbits}.onnx"
-        onnx.save(_matmul_model(weight, as_nbits), str(path))
-        options = ort.SessionOptions()
-        options.optimized_model_filepath = str(tmp_path / f"optimised_{as_nbits}.onnx")
-        (y,) = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"]).run(None, {"x": x})
-        outputs.append(y)
-        optimised = onnx.load(options.optimized_model_filepath)
-        float_matrices.append([i.name for i in optimised.graph.initializer
-                               if i.data_type == onnx.TensorProto.FLOAT and numpy_helper.to_array(i).size == weight.size])
+    outputs, float_matrices = zip(*(_run_optimised(tmp_path, f"matmul_{as_nbits}", _matmul_model(weight, as_nbits),
+                                                   {"x": x}, weight.size) for as_nbits in (False, True)))
     np.testing.assert_allclose(outputs[1], outputs[0], rtol=1e-5, atol=1e-4)
     np.testing.assert_allclose(outputs[1], x @ int8_weights.dequantise(*symmetric_int8(weight, 1)), rtol=1e-4, atol=1e-3)
     assert float_matrices[0] and not float_matrices[1]
