@@ -31,7 +31,11 @@ function cspMeta(): Plugin {
 
 // ORT's WASM runtime, served from our own origin at <base>ort/ (never a CDN): straight from
 // node_modules on the dev server, emitted into the build for `vite preview` and deployment.
-const ORT_FILES = { 'ort-wasm-simd-threaded.wasm': 'application/wasm', 'ort-wasm-simd-threaded.mjs': 'text/javascript' };
+// The asyncify pair is the WebGPU build's (session.ts: ExecutionProvider), fetched only when a page asks for WebGPU.
+const ORT_FILES = {
+  'ort-wasm-simd-threaded.wasm': 'application/wasm', 'ort-wasm-simd-threaded.mjs': 'text/javascript',
+  'ort-wasm-simd-threaded.asyncify.wasm': 'application/wasm', 'ort-wasm-simd-threaded.asyncify.mjs': 'text/javascript',
+};
 function ortWasm(): Plugin {
   const dist = path.dirname(createRequire(import.meta.url).resolve('onnxruntime-web/ort-wasm-simd-threaded.wasm'));
   return {
@@ -68,7 +72,8 @@ function serviceWorker(): Plugin[] {
     workbox: {
       // With the bundle list and the clip list (small, part of the build), not the bundles' own folders.
       globPatterns: ['**/*.{html,js,css,svg,mjs,wasm}', 'models/index.json', 'data/*.json'],
-      globIgnores: ['models/*/**/*', 'widget/**', 'widget-demo*', 'embed.html'],
+      // Nor the WebGPU build's 27 MB WASM, which only a page asking for WebGPU fetches.
+      globIgnores: ['models/*/**/*', 'widget/**', 'widget-demo*', 'embed.html', 'ort/*.asyncify.*'],
       maximumFileSizeToCacheInBytes: 32 * 1024 * 1024,
       navigateFallback: 'index.html',
       // Workbox matches path and query: the app's links carry their settings in the query (shareUrl.ts).

@@ -117,6 +117,18 @@ test('?threads= sets the engine threads, and a bad value is named', async ({ pag
   await expect(page.getByTestId('error')).toContainText('?threads= must be a whole number from 1 to 64, got "lots"');
 });
 
+test('?ep=webgpu where the browser has no WebGPU adapter runs on WebAssembly and says why; a bad ?ep= is named', async ({ page }) => {
+  await page.goto('/?models=fixtures&ep=webgpu');
+  await waitForReady(page);
+  await expect(page.getByTestId('runtime')).toContainText('thread');
+  await expect(page.getByTestId('runtime-note')).toContainText('running on WebAssembly');
+  await generate(page, 'a person walks forward');
+  await waitForGenerated(page);
+
+  await page.goto('/?models=fixtures&ep=cuda');
+  await expect(page.getByTestId('error')).toContainText('?ep= must be "wasm" or "webgpu", got "cuda"');
+});
+
 test('a broken manifest is reported by field and file', async ({ page }) => {
   await page.context().route('**/models/fixtures/manifest.json', async (route) => {
     const response = await route.fetch();

@@ -45,8 +45,8 @@ function client(stallMs?: number) {
 
 async function loaded(stallMs?: number) {
   const made = client(stallMs);
-  const loading = made.engine.load('http://x/models/fixtures/manifest.json', undefined, 2);
-  made.workers[0].reply({ type: 'loaded', id: made.workers[0].last().id, manifest: MANIFEST, threads: 2 });
+  const loading = made.engine.load('http://x/models/fixtures/manifest.json', undefined, { threads: 2 });
+  made.workers[0].reply({ type: 'loaded', id: made.workers[0].last().id, manifest: MANIFEST, threads: 2, executionProvider: 'wasm' });
   await loading;
   return made;
 }
@@ -81,7 +81,7 @@ describe('EngineClient restarts a crashed worker', () => {
 
     const retry = engine.generate(REQUEST);
     expect(workers[1].received.map((r) => r.type)).toEqual(['load', 'generate']);
-    workers[1].reply({ type: 'loaded', id: workers[1].received[0].id, manifest: MANIFEST, threads: 2 });
+    workers[1].reply({ type: 'loaded', id: workers[1].received[0].id, manifest: MANIFEST, threads: 2, executionProvider: 'wasm' });
     workers[1].reply({ type: 'generated', id: workers[1].last().id, result: RESULT });
     await expect(retry).resolves.toBe(RESULT);
   });
@@ -118,7 +118,7 @@ describe('EngineClient restarts a crashed worker', () => {
     const { engine, workers } = client(1000);
     const loading = engine.load('http://x/m.json');
     vi.advanceTimersByTime(10_000); // loads fetch large files without progress in between
-    workers[0].reply({ type: 'loaded', id: workers[0].last().id, manifest: MANIFEST, threads: 1 });
+    workers[0].reply({ type: 'loaded', id: workers[0].last().id, manifest: MANIFEST, threads: 1, executionProvider: 'wasm' });
     await loading;
     const pending = engine.generate(REQUEST);
     workers[0].reply({ type: 'generated', id: workers[0].last().id, result: RESULT });

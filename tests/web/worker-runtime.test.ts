@@ -1,8 +1,8 @@
-// The worker's runtime choices: how many ORT threads (the page's ?threads= and the default) and how often
-// it reports progress to the page.
+// The worker's runtime choices: how many ORT threads (the page's ?threads= and the default), where the graphs
+// run (?ep= and what the browser offers) and how often it reports progress to the page.
 import { afterEach, describe, expect, it, vi } from 'vitest';
-import { maxThreadCount } from '../../web/engine/session';
-import { requestedThreads } from '../../web/app/threads';
+import { availableExecutionProvider, maxThreadCount } from '../../web/engine/session';
+import { requestedExecutionProvider, requestedThreads } from '../../web/app/runtimeChoice';
 import { throttleProgress } from '../../web/worker/progress';
 
 describe('thread count', () => {
@@ -26,6 +26,31 @@ describe('thread count', () => {
     vi.stubGlobal('crossOriginIsolated', false);
     vi.stubGlobal('navigator', { hardwareConcurrency: 8 });
     expect(maxThreadCount()).toBe(1);
+  });
+});
+
+describe('execution provider', () => {
+  afterEach(() => vi.unstubAllGlobals());
+
+  it('reads ?ep= and refuses what it does not know', () => {
+    expect(requestedExecutionProvider('?models=bandai')).toBeUndefined();
+    expect(requestedExecutionProvider('?ep=webgpu')).toBe('webgpu');
+    expect(requestedExecutionProvider('?ep=WASM')).toBe('wasm');
+    for (const bad of ['gpu', '', 'webgl']) {
+      expect(() => requestedExecutionProvider(`?ep=${bad}`)).toThrow(`?ep= must be "wasm" or "webgpu", got "${bad}"`);
+    }
+  });
+
+  it('gives WebGPU only where the browser has an adapter, else WebAssembly with the reason', async () => {
+    expect(await availableExecutionProvider('wasm')).toEqual({ provider: 'wasm' });
+    vi.stubGlobal('navigator', { hardwareConcurrency: 2, gpu: { requestAdapter: async () => ({}) } });
+    expect(await availableExecutionProvider('webgpu')).toEqual({ provider: 'webgpu' });
+    vi.stubGlobal('navigator', { hardwareConcurrency: 2, gpu: { requestAdapter: async () => null } });
+    expect(await availableExecutionProvider('webgpu')).toEqual({ provider: 'wasm', note: expect.stringMatching(/no WebGPU adapter/) });
+    vi.stubGlobal('navigator', { hardwareConcurrency: 2, gpu: { requestAdapter: async () => { throw new Error('lost'); } } });
+    expect((await availableExecutionProvider('webgpu')).provider).toBe('wasm');
+    vi.stubGlobal('navigator', { hardwareConcurrency: 2 });
+    expect(await availableExecutionProvider('webgpu')).toEqual({ provider: 'wasm', note: expect.stringMatching(/has no WebGPU/) });
   });
 });
 

@@ -231,7 +231,7 @@ export function App() {
         <h1>MotionScribe</h1>
         <p className="muted">Type a sentence, get an animated COCO-18 skeleton. Everything runs in this tab.</p>
       </header>
-      {manifest && bundle.state === 'ready' && <BundleInfo manifest={manifest} threads={bundle.threads} />}
+      {manifest && bundle.state === 'ready' && <BundleInfo manifest={manifest} runtime={bundle} />}
       {bundle.state === 'failed' && <OtherBundles failedId={new URLSearchParams(window.location.search).get('models')} />}
       <PromptForm
         values={values}

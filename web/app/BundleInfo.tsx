@@ -1,13 +1,29 @@
 // What the loaded bundle is: title, a warning for random-weight fixtures, and its data licence.
 import type { Manifest } from '../contracts/manifest';
+import type { ExecutionProvider } from '../engine/session';
 
-export function BundleInfo({ manifest, threads }: { manifest: Manifest; threads: number }) {
+export interface RuntimeInfo {
+  threads: number;
+  executionProvider: ExecutionProvider;
+  /** Why the graphs do not run where the page asked. */
+  note?: string;
+}
+
+export function BundleInfo({ manifest, runtime }: { manifest: Manifest; runtime: RuntimeInfo }) {
   const p = manifest.provenance;
+  const { threads, executionProvider, note } = runtime;
+  const where = executionProvider === 'webgpu' ? 'WebGPU' : `${threads} thread${threads === 1 ? '' : 's'}`;
   return (
     <section className="bundle-info" aria-label="Model bundle">
       <div>
-        <strong>{manifest.title}</strong> <span className="muted">({manifest.id}, {manifest.motion.fps} fps, {threads} thread{threads === 1 ? '' : 's'})</span>
+        <strong>{manifest.title}</strong> <span className="muted" data-testid="runtime">({manifest.id}, {manifest.motion.fps} fps, {where})</span>
       </div>
+      {executionProvider === 'webgpu' && (
+        <p className="fixture-note" role="note" data-testid="webgpu-note">
+          Running on WebGPU: its sums differ slightly from WebAssembly's, so a link's seed may give another motion here.
+        </p>
+      )}
+      {note && <p className="fixture-note" role="note" data-testid="runtime-note">{note}</p>}
       {manifest.fixture && (
         <p className="fixture-note" role="note" data-testid="fixture-note">
           Test fixture: this bundle has random weights, so its motions are noise, not the text.

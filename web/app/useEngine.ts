@@ -2,16 +2,17 @@
 import { useEffect, useRef, useState } from 'react';
 import type { Manifest } from '../contracts/manifest';
 import { measurePhase } from '../engine/phases';
+import type { ExecutionProvider } from '../engine/session';
 import { EngineClient } from '../worker/client';
 import { resolveBundle } from './bundles';
 import { registerServiceWorker } from './serviceWorker';
 import { parseShareUrl } from './shareUrl';
-import { requestedThreads } from './threads';
+import { requestedExecutionProvider, requestedThreads } from './runtimeChoice';
 import { describeError } from './errors';
 
 export type BundleState =
   | { state: 'loading'; message: string }
-  | { state: 'ready'; manifest: Manifest; threads: number }
+  | { state: 'ready'; manifest: Manifest; threads: number; executionProvider: ExecutionProvider; note?: string }
   | { state: 'failed'; message: string };
 
 export function useEngine(search: string): { client: EngineClient | null; bundle: BundleState } {
@@ -29,6 +30,7 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
     (async () => {
       try {
         const threads = requestedThreads(search);
+        const executionProvider = requestedExecutionProvider(search);
         const resolving = performance.now();
         const entry = await resolveBundle(search);
         measurePhase('resolve bundle', resolving);
@@ -37,9 +39,10 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
         // A link's generator loads with the bundle, so its first motion waits for no other.
         const loaded = await engine.load(entry.manifestUrl, (p) => {
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
-        }, threads, undefined, parseShareUrl(search).values.generator);
+        }, { threads, executionProvider, generator: parseShareUrl(search).values.generator });
         measurePhase('engine load', loading);
-        setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads });
+        setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads, executionProvider: loaded.executionProvider,
+          ...(loaded.note ? { note: loaded.note } : {}) });
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });
       }

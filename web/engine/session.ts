@@ -1,16 +1,56 @@
 // ONNX Runtime (WASM) sessions: runtime settings, creation from bytes, and I/O name checks against the
 // manifest and the contract. The same code runs in the browser worker and in Node (Vitest).
 import * as ort from 'onnxruntime-web/wasm';
+// In the bundle already: transformers.js (the text tokenizer's library) imports this build statically.
+import * as ortWebgpu from 'onnxruntime-web/webgpu';
 import type { OnnxFile } from '../contracts/manifest';
 import { sha256Hex } from './loader';
 import { timed } from './phases';
 
 export { ort };
 
+/**
+ * Where the graphs run: 'wasm' (the default, the one the budgets and the Python parity hold for) or 'webgpu', asked
+ * for explicitly. WebGPU runs on ORT's WebGPU build, whose own 27 MB WASM (for what stays on the CPU) is fetched only
+ * then; its float sums differ from WASM's (logits about 1e-5 apart), so a seed can give another motion there.
+ */
+export type ExecutionProvider = 'wasm' | 'webgpu';
+
 export interface RuntimeOptions {
-  /** Absolute URL of the folder holding ort-wasm-simd-threaded.{wasm,mjs} on our origin; unset in Node. */
+  /** Absolute URL of the folder holding ORT's WASM files (ort-wasm-simd-threaded*.{wasm,mjs}) on our origin; unset in Node. */
   wasmPaths?: string;
   numThreads?: number;
+  executionProvider?: ExecutionProvider;
+}
+
+/** The ORT build sessions and tensors come from: the WASM one, or the WebGPU one when configureRuntime asked for it. */
+let runtime: typeof ort = ort;
+let provider: ExecutionProvider = 'wasm';
+/** The WebGPU EP refuses a session while another is being created: there, creations wait their turn in this chain. */
+let creations: Promise<unknown> = Promise.resolve();
+
+function newSession(bytes: Uint8Array): Promise<ort.InferenceSession> {
+  const create = () => runtime.InferenceSession.create(bytes, { executionProviders: [provider], graphOptimizationLevel: 'all' });
+  if (provider === 'wasm') return create();
+  const session = creations.then(create);
+  creations = session.catch(() => {});
+  return session;
+}
+
+/**
+ * The provider a load can have: 'webgpu' only where the browser gives a WebGPU adapter, else 'wasm' with the reason
+ * (the page says it; nothing fails).
+ */
+export async function availableExecutionProvider(wanted: ExecutionProvider): Promise<{ provider: ExecutionProvider; note?: string }> {
+  if (wanted === 'wasm') return { provider: 'wasm' };
+  const gpu = (globalThis.navigator as { gpu?: { requestAdapter(): Promise<unknown> } } | undefined)?.gpu;
+  const adapter = gpu ? await gpu.requestAdapter().catch(() => null) : null;
+  if (adapter) return { provider: 'webgpu' };
+  return {
+    provider: 'wasm',
+    note: gpu ? 'WebGPU was asked for, but this browser gave no WebGPU adapter: running on WebAssembly.'
+      : 'WebGPU was asked for, but this browser has no WebGPU: running on WebAssembly.',
+  };
 }
 
 /**
@@ -28,22 +68,27 @@ export function maxThreadCount(): number {
 let configured = false;
 
 /**
- * Sets ORT's global WASM settings. They take effect before the first session only, so a later call with
- * options must agree with the first; a call without options keeps whatever is set (defaults if nothing).
+ * Picks the ORT build (the execution provider's) and sets its global WASM settings. They take effect before the first
+ * session only, so a later call with options must agree with the first; a call without options keeps whatever is
+ * set (defaults if nothing).
  */
 export function configureRuntime(options?: RuntimeOptions): void {
   if (configured && options === undefined) return;
   options ??= {};
   const numThreads = options.numThreads ?? maxThreadCount();
+  const wanted = options.executionProvider ?? 'wasm';
   if (configured) {
-    if (ort.env.wasm.numThreads !== numThreads || (options.wasmPaths ?? undefined) !== (ort.env.wasm.wasmPaths ?? undefined)) {
+    if (runtime.env.wasm.numThreads !== numThreads || (options.wasmPaths ?? undefined) !== (runtime.env.wasm.wasmPaths ?? undefined)
+      || wanted !== provider) {
       throw new Error('ONNX Runtime is already configured with other settings');
     }
     return;
   }
-  if (options.wasmPaths !== undefined) ort.env.wasm.wasmPaths = options.wasmPaths;
-  ort.env.wasm.numThreads = numThreads;
-  ort.env.wasm.proxy = false;
+  provider = wanted;
+  runtime = wanted === 'webgpu' ? ortWebgpu : ort;
+  if (options.wasmPaths !== undefined) runtime.env.wasm.wasmPaths = options.wasmPaths;
+  runtime.env.wasm.numThreads = numThreads;
+  runtime.env.wasm.proxy = false;
   configured = true;
 }
 
@@ -76,7 +121,7 @@ export async function createSession(
   configureRuntime();
   let session: ort.InferenceSession;
   try {
-    session = await timed(`session ${spec.file}`, () => ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' }));
+    session = await timed(`session ${spec.file}`, () => newSession(bytes));
   } catch (err) {
     const message = (err as Error).message ?? String(err);
     // ORT starts its WebAssembly backend on the first session: failing that is the runtime's fault, not the file's.
@@ -103,11 +148,11 @@ export async function createSession(
 export function int64Tensor(values: ArrayLike<number>, dims: number[]): ort.Tensor {
   const data = new BigInt64Array(values.length);
   for (let i = 0; i < values.length; i++) data[i] = BigInt(values[i]);
-  return new ort.Tensor('int64', data, dims);
+  return new runtime.Tensor('int64', data, dims);
 }
 
 export function float32Tensor(values: Float32Array, dims: number[]): ort.Tensor {
-  return new ort.Tensor('float32', values, dims);
+  return new runtime.Tensor('float32', values, dims);
 }
 
 /** An output's data as float32, refusing non-finite values (a broken model must not pass silently). */

@@ -31,7 +31,7 @@ export function sharedEngine(manifestUrl: string, wasmPaths: string, onProgress:
     }
     const listeners = new Set<(p: LoadProgress) => void>();
     const client = new EngineClient({ createWorker: () => startWorker(new URL(workerUrl, import.meta.url).href, 'motion-scribe-engine') });
-    const loaded = client.load(manifestUrl, (p) => listeners.forEach((l) => l(p)), undefined, wasmPaths)
+    const loaded = client.load(manifestUrl, (p) => listeners.forEach((l) => l(p)), { wasmPaths })
       .then(({ manifest, threads }) => ({ client, manifest, threads }));
     shared = { loaded, listeners };
     engines.set(manifestUrl, shared);

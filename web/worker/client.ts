@@ -3,6 +3,7 @@ import type { Manifest } from '../contracts/manifest';
 import type {
   ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult, Understood,
 } from '../engine/api';
+import type { ExecutionProvider } from '../engine/session';
 import type { WorkerError, WorkerRequest, WorkerResponse } from './protocol';
 
 export class EngineError extends Error {
@@ -35,6 +36,26 @@ type Pending = {
   watchdog?: ReturnType<typeof setTimeout>;
 };
 
+export interface LoadOptions {
+  /** ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default. */
+  threads?: number;
+  /** Where ORT's WASM files are (protocol.ts); unset, the app's own. */
+  wasmPaths?: string;
+  /** The generator the first request will use, loaded with the bundle; unset, the bundle's first. */
+  generator?: string;
+  /** 'webgpu' asks for WebGPU; unset, WebAssembly. */
+  executionProvider?: ExecutionProvider;
+}
+
+export interface Loaded {
+  manifest: Manifest;
+  threads: number;
+  /** Where the graphs run. */
+  executionProvider: ExecutionProvider;
+  /** Why that is not the provider asked for. */
+  note?: string;
+}
+
 export interface EngineClientOptions {
   createWorker?: () => Worker;
   /** A generate or reconstruct request with no message (progress or reply) for this long counts as a crash. */
@@ -58,7 +79,7 @@ export class EngineClient {
   private readonly stallMs: number;
   private readonly onGenerated: () => void;
   /** The last load that succeeded: replayed into a restarted worker, so the next request finds its bundle. */
-  private loaded: { manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string } | null = null;
+  private loaded: { manifestUrl: string } & LoadOptions | null = null;
   private reloadId: number | null = null;
 
   constructor(options: EngineClientOptions = {}) {
@@ -125,18 +146,12 @@ export class EngineClient {
     });
   }
 
-  /**
-   * `threads`: ONNX Runtime threads wanted (capped by what the page allows); unset, the engine's default.
-   * `wasmPaths`: where ORT's WASM files are (protocol.ts); unset, the app's own.
-   * `generator`: the one the first request will use, loaded with the bundle; unset, the bundle's first.
-   */
-  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, threads?: number, wasmPaths?: string,
-    generator?: string): Promise<{ manifest: Manifest; threads: number }> {
+  async load(manifestUrl: string, onProgress?: (p: LoadProgress) => void, options: LoadOptions = {}): Promise<Loaded> {
     if (typeof WebAssembly !== 'object') throw new EngineError({ kind: 'runtime', message: NO_WASM_MESSAGE });
-    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, threads, wasmPaths, generator }, onProgress as Pending['onProgress']);
+    const msg = await this.send({ type: 'load', id: this.nextId++, manifestUrl, ...options }, onProgress as Pending['onProgress']);
     if (msg.type !== 'loaded') throw new Error(`Unexpected reply ${msg.type}`);
-    this.loaded = { manifestUrl, threads, wasmPaths, generator };
-    return { manifest: msg.manifest, threads: msg.threads };
+    this.loaded = { manifestUrl, ...options };
+    return { manifest: msg.manifest, threads: msg.threads, executionProvider: msg.executionProvider, ...(msg.note ? { note: msg.note } : {}) };
   }
 
   async generate(request: GenerateRequest, onProgress?: (p: GenerateProgress) => void): Promise<GenerateResult> {

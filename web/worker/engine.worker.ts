@@ -5,7 +5,7 @@ import { GenerateRequestError, TextInputError } from '../engine/api';
 import { Engine } from '../engine/engine';
 import { cacheStorageFileCache, LoadError } from '../engine/loader';
 import { measurePhase, timed } from '../engine/phases';
-import { ModelLoadError, maxThreadCount } from '../engine/session';
+import { ModelLoadError, availableExecutionProvider, maxThreadCount } from '../engine/session';
 import { throttleProgress } from './progress';
 import type { ErrorKind, WorkerRequest, WorkerResponse } from './protocol';
 
@@ -37,11 +37,13 @@ async function handle(msg: WorkerRequest): Promise<void> {
     const threads = Math.min(msg.threads ?? most, most);
     // Bundle files are kept for the next visit on the bundle's own site only, not in the storage of a page embedding the widget.
     const cache = new URL(msg.manifestUrl).origin === self.location.origin ? cacheStorageFileCache() : null;
+    const { provider, note } = await availableExecutionProvider(msg.executionProvider ?? 'wasm');
     const loaded = await Engine.load(msg.manifestUrl, {
-      runtime: { wasmPaths: msg.wasmPaths ?? wasmPaths, numThreads: threads }, onProgress: progress, cache, generator: msg.generator,
+      runtime: { wasmPaths: msg.wasmPaths ?? wasmPaths, numThreads: threads, executionProvider: provider },
+      onProgress: progress, cache, generator: msg.generator,
     });
     engine = loaded;
-    post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads });
+    post({ type: 'loaded', id: msg.id, manifest: loaded.manifest, threads, executionProvider: provider, ...(note ? { note } : {}) });
     return;
   }
   if (!engine) throw new GenerateRequestError('No model bundle is loaded');

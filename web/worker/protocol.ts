@@ -4,12 +4,15 @@ import type { Manifest } from '../contracts/manifest';
 import type {
   ChainRequest, GenerateProgress, GenerateRequest, GenerateResult, LoadProgress, ReconstructRequest, ReconstructResult, Understood,
 } from '../engine/api';
+import type { ExecutionProvider } from '../engine/session';
 
 export type WorkerRequest =
   // wasmPaths: absolute URL of the folder holding ORT's WASM files; unset, <base>ort/ on the page's origin
   // (the widget sets it: its worker runs from a blob: URL on someone else's page). generator: the one the first
-  // request will use, loaded with the bundle (unset: the bundle's first).
-  | { type: 'load'; id: number; manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string }
+  // request will use, loaded with the bundle (unset: the bundle's first). executionProvider: 'webgpu' asks for WebGPU
+  // (session.ts: ExecutionProvider); unset, WebAssembly.
+  | { type: 'load'; id: number; manifestUrl: string; threads?: number; wasmPaths?: string; generator?: string;
+      executionProvider?: ExecutionProvider }
   | { type: 'generate'; id: number; request: GenerateRequest }
   /** Answered with `generated`, its result carrying the composition. */
   | { type: 'chain'; id: number; request: ChainRequest }
@@ -26,7 +29,8 @@ export interface WorkerError { kind: ErrorKind; message: string }
 
 export type WorkerResponse =
   | { type: 'progress'; id: number; progress: LoadProgress | GenerateProgress }
-  | { type: 'loaded'; id: number; manifest: Manifest; threads: number }
+  /** executionProvider: where the graphs run; note: why it is not the one asked for. */
+  | { type: 'loaded'; id: number; manifest: Manifest; threads: number; executionProvider: ExecutionProvider; note?: string }
   | { type: 'generated'; id: number; result: GenerateResult }
   | { type: 'reconstructed'; id: number; result: ReconstructResult }
   | { type: 'understood'; id: number; result: Understood | null }
