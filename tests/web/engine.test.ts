@@ -2,7 +2,7 @@
 import { cpSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import { afterAll, beforeAll, describe, expect, it, vi } from 'vitest';
 import { ManifestError } from '../../web/contracts/manifest';
 import { GenerateRequestError, TextInputError } from '../../web/engine/api';
 import { Engine } from '../../web/engine/engine';
@@ -50,6 +50,26 @@ describe('loading a broken bundle', () => {
     const err = await load(path.join(dir, 'manifest.json')).catch((e: Error) => e);
     expect(err).toBeInstanceOf(ManifestError);
     expect((err as Error).message).toContain('is not valid JSON');
+  });
+});
+
+describe('loading order', () => {
+  it('builds the text tokenizer while the text encoder graph is still being read', async () => {
+    const manifestPath = path.join(FIXTURES, 'manifest.json');
+    const graph = path.basename(JSON.parse(readFileSync(manifestPath, 'utf8')).text_encoder.onnx.file);
+    const files = fileLoader();
+    let release!: () => void;
+    const held = new Promise<void>((resolve) => { release = resolve; });
+    const loader = { ...files, read: async (location: string) => {
+      if (path.basename(location) === graph) await held;
+      return files.read(location);
+    } };
+    performance.clearMeasures('motionscribe:text tokenizer');
+    const loading = Engine.load(manifestPath, { loader, runtime: { numThreads: 1 } });
+    await vi.waitFor(() => expect(performance.getEntriesByName('motionscribe:text tokenizer')).toHaveLength(1),
+      { timeout: 30_000, interval: 20 });
+    release();
+    expect((await loading).manifest.id).toBe('fixtures');
   });
 });
 
