@@ -20,13 +20,16 @@ test.use({ launchOptions: { executablePath: '/usr/bin/chromium', args: SOFTWARE_
 
 test('?ep=webgpu loads ORT\'s WebGPU build, generates on it and says a link may give another motion', async ({ page }) => {
   const urls: string[] = [];
+  const consoleErrors: string[] = [];
   page.context().on('request', (r) => urls.push(new URL(r.url()).pathname));
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   await page.goto('/?models=fixtures&ep=webgpu');
   await readyThenGenerated(page);
   await expect(page.getByTestId('runtime')).toContainText('WebGPU');
   await expect(page.getByTestId('webgpu-note')).toContainText('a link\'s seed may give another motion');
   await expect(page.getByTestId('runtime-note')).toHaveCount(0);
   expect(urls).toContain('/ort/ort-wasm-simd-threaded.asyncify.wasm');
+  expect(consoleErrors).toEqual([]);
 });
 
 test('without ?ep= the same browser runs on WebAssembly and never fetches the WebGPU build', async ({ page }) => {

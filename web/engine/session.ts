@@ -30,7 +30,10 @@ let provider: ExecutionProvider = 'wasm';
 let creations: Promise<unknown> = Promise.resolve();
 
 function newSession(bytes: Uint8Array): Promise<ort.InferenceSession> {
-  const create = () => runtime.InferenceSession.create(bytes, { executionProviders: [provider], graphOptimizationLevel: 'all' });
+  // On WebGPU every session warns that its shape ops stay on the CPU, as designed: only errors reach the console there.
+  const create = () => runtime.InferenceSession.create(bytes, {
+    executionProviders: [provider], graphOptimizationLevel: 'all', ...(provider === 'webgpu' ? { logSeverityLevel: 3 as const } : {}),
+  });
   if (provider === 'wasm') return create();
   const session = creations.then(create);
   creations = session.catch(() => {});
