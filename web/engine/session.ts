@@ -1,5 +1,5 @@
-// ONNX Runtime (WASM) sessions: runtime settings, creation from bytes, and I/O name checks against the
-// manifest and the contract. The same code runs in the browser worker and in Node (Vitest).
+// ONNX Runtime sessions (WASM, or WebGPU when a page asks): runtime settings, creation from bytes, and I/O name
+// checks against the manifest and the contract. The same code runs in the browser worker and in Node (Vitest).
 import * as ort from 'onnxruntime-web/wasm';
 // In the bundle already: transformers.js (the text tokenizer's library) imports this build statically.
 import * as ortWebgpu from 'onnxruntime-web/webgpu';
@@ -129,7 +129,13 @@ export async function createSession(
     const message = (err as Error).message ?? String(err);
     // ORT starts its WebAssembly backend on the first session: failing that is the runtime's fault, not the file's.
     if (/no available backend/i.test(message)) {
-      throw new ModelLoadError(`The WebAssembly runtime (ONNX Runtime) could not start, so no model can run: ${message}`, spec.file);
+      throw new ModelLoadError(provider === 'webgpu'
+        ? `The WebGPU runtime (ONNX Runtime) could not start, so no model can run; without ?ep=webgpu the page runs on WebAssembly: ${message}`
+        : `The WebAssembly runtime (ONNX Runtime) could not start, so no model can run: ${message}`, spec.file);
+    }
+    // On WebGPU a graph the WASM build runs can still fail in its kernels: that is the provider's, not the file's.
+    if (provider === 'webgpu') {
+      throw new ModelLoadError(`WebGPU could not run ${role} "${spec.file}"; without ?ep=webgpu the page runs on WebAssembly: ${message}`, spec.file);
     }
     // Its bytes matched the manifest, so the manifest itself names a file that is not a usable ONNX graph.
     throw new ModelLoadError(`Could not load ${role} "${spec.file}" as an ONNX model: ${message}`, spec.file);
