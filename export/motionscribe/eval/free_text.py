@@ -47,7 +47,7 @@ from .generation import text_features
 from .generation_rows import MissingInput, build_row, describe, row_specs
 from .generators import with_duration
 from .paraphrase import ContentClassifier, ParaphraseSet, canonical_caption, summarise
-from .protocol import write_results
+from .protocol import join_rows, write_results
 from .style import StyleClassifier, accuracy, train_and_pick
 from .understanding import PARAPHRASE_SETS, names_style, style_words
 
@@ -142,10 +142,8 @@ def merge_rows(rows: list[dict], previous: dict, order: list[str]) -> dict:
     """`rows` joined by the rows of `previous` (an earlier run's document) they do not replace, in config order
     (`order`); a row the config no longer names is dropped, as motionscribe.eval.generation's --merge drops it.
     Returns the document's "rows", "dropped_rows" and "merged_rows_from" (the earlier runs kept rows came from)."""
-    ran = {r["key"] for r in rows}
-    kept = [r for r in previous["rows"] if r["key"] not in ran and r["key"] in order]
-    return {"rows": sorted(rows + kept, key=lambda r: order.index(r["key"])),
-            "dropped_rows": [r["key"] for r in previous["rows"] if r["key"] not in ran and r["key"] not in order],
+    joined, kept, dropped = join_rows(rows, previous["rows"], order)
+    return {"rows": joined, "dropped_rows": dropped,
             "merged_rows_from": sorted({*previous.get("merged_rows_from", []), previous["created"]}) if kept else []}
 
 

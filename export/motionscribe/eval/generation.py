@@ -34,7 +34,7 @@ from .durations import SHORT_SECONDS, auto_duration_row, dataset_shortest, durat
 from .generation_rows import MissingInput, Row, build_row, describe, relative, resolve, row_specs
 from .generators import frames_to_tokens, with_duration
 from .paraphrase import ContentClassifier, ParaphraseSet, accuracy, summarise
-from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, results_document, write_results
+from .protocol import EvalSet, FeatureCache, ProtocolConfig, evaluate_row, join_rows, results_document, write_results
 from .text_features import TextFeatures
 
 DEFAULT_CONFIG = CONFIG_DIR / "generation_eval.json"
@@ -131,10 +131,7 @@ def merge_rows(document: dict, previous: dict, order: list[str]) -> dict:
             raise SystemExit(f"--merge: the existing results differ in {key} ({previous.get(key)} against "
                              f"{document[key]}); run all rows again instead")
     ran = {r["key"] for r in document["rows"]}
-    rank = {key: i for i, key in enumerate(order)}
-    kept = [r for r in previous["rows"] if r["key"] not in ran and r["key"] in rank]
-    document["run"]["dropped"] = [r["key"] for r in previous["rows"] if r["key"] not in ran and r["key"] not in rank]
-    document["rows"] = sorted(document["rows"] + kept, key=lambda r: rank[r["key"]])
+    document["rows"], kept, document["run"]["dropped"] = join_rows(document["rows"], previous["rows"], order)
     earlier = previous.get("run", {})
     merged = list(earlier.get("merged", []))
     if kept:

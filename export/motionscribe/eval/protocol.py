@@ -186,6 +186,17 @@ def results_document(title: str, evaluator: FeatureEvaluator, config: ProtocolCo
     }
 
 
+def join_rows(rows: list[dict], previous_rows: list[dict], order: list[str]) -> tuple[list[dict], list[dict], list[str]]:
+    """A --merge of results files: `rows` (just run) with the earlier `previous_rows` they do not replace, in config
+    order (`order`, row keys). Returns (the joined rows, the earlier rows kept, the keys of earlier rows dropped
+    because the config no longer names them)."""
+    ran = {r["key"] for r in rows}
+    rank = {key: i for i, key in enumerate(order)}
+    earlier = [r for r in previous_rows if r["key"] not in ran]
+    kept = [r for r in earlier if r["key"] in rank]
+    return sorted(rows + kept, key=lambda r: rank[r["key"]]), kept, [r["key"] for r in earlier if r["key"] not in rank]
+
+
 def write_results(document: dict, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(document, indent=1) + "\n")
