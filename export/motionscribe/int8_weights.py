@@ -83,17 +83,16 @@ def round_module_weights(module: nn.Module, min_elements: int | None = None) -> 
     return rounded
 
 
-def _swap_initializer(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> None:
-    """Initializer `name` out; `<name>_int8` (codes) and `<name>_scale` in."""
+def _swap_initializer(graph: onnx.GraphProto, name: str, stored: dict[str, np.ndarray]) -> None:
+    """Initializer `name` out; one `<name>_<suffix>` in for each of `stored` (suffix -> array), in its order."""
     graph.initializer.remove(next(init for init in graph.initializer if init.name == name))
-    graph.initializer.extend([numpy_helper.from_array(codes, f"{name}_int8"),
-                              numpy_helper.from_array(scale, f"{name}_scale")])
+    graph.initializer.extend([numpy_helper.from_array(array, f"{name}_{suffix}") for suffix, array in stored.items()])
 
 
 def store_int8(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale: np.ndarray) -> list[onnx.NodeProto]:
     """Replace initializer `name` by its int8 codes and scales; returns the Cast + Mul nodes that rebuild it
     under its old name (the caller puts them before the nodes that read it)."""
-    _swap_initializer(graph, name, codes, scale)
+    _swap_initializer(graph, name, {"int8": codes, "scale": scale})
     return [helper.make_node("Cast", [f"{name}_int8"], [f"{name}_cast"], to=onnx.TensorProto.FLOAT, name=f"{name}_Cast"),
             helper.make_node("Mul", [f"{name}_cast", f"{name}_scale"], [name], name=f"{name}_Dequantise")]
 
@@ -108,7 +107,7 @@ def store_int8_table(graph: onnx.GraphProto, name: str, codes: np.ndarray, scale
     if scale.shape != (codes.shape[0], 1) or not all(
             node.op_type == "Gather" and list(node.input).index(name) == 0 and axis_zero(node) for node in readers):
         raise ValueError(f"{name}: a row-scaled table read only by Gather on axis 0 can gather before dequantising")
-    _swap_initializer(graph, name, codes, scale)
+    _swap_initializer(graph, name, {"int8": codes, "scale": scale})
     nodes = list(graph.node)
     del graph.node[:]
     for node in nodes:
@@ -151,9 +150,7 @@ def store_int8_matmul(model: onnx.ModelProto, name: str, codes: np.ndarray, scal
     block = nbits_block(k)
     stored = (codes.astype(np.int16).T + NBITS_ZERO_POINT).astype(np.uint8).reshape(n, k // block, block)
     scales = np.repeat(scale.reshape(n, 1), k // block, 1).reshape(-1).astype(np.float32)
-    graph.initializer.remove(next(init for init in graph.initializer if init.name == name))
-    graph.initializer.extend([numpy_helper.from_array(stored, f"{name}_nbits"),
-                              numpy_helper.from_array(scales, f"{name}_nbits_scale")])
+    _swap_initializer(graph, name, {"nbits": stored, "nbits_scale": scales})
     for node in readers:
         replacement = helper.make_node("MatMulNBits", [node.input[0], f"{name}_nbits", f"{name}_nbits_scale"],
                                        list(node.output), name=f"{node.name}_nbits", domain=MATMUL_NBITS_DOMAIN,
