@@ -1,5 +1,6 @@
 // The app end to end on the fixture bundle: prompt -> Generate -> a moving, drawn skeleton, offline.
 import { expect, test, type Page } from '@playwright/test';
+import { generate, waitForGenerated, waitForReady } from './appSteps';
 import { differingPixels, pixelsChangedWhilePlaying, snapshotCanvas } from './canvas';
 
 /** Records every request the page (and its workers) makes. */
@@ -9,26 +10,6 @@ function recordRequests(page: Page): string[] {
   return urls;
 }
 
-/** Waits for the bundle to load, failing at once with the page's error message if it does not. */
-async function waitForReady(page: Page) {
-  const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
-  const error = page.getByTestId('error');
-  await expect(ready.or(error)).toBeVisible();
-  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
-}
-
-/** Waits for a generation to finish, failing at once with the page's error message if it does not. */
-async function waitForGenerated(page: Page) {
-  const done = page.getByTestId('status').filter({ hasText: 'Generated' });
-  const error = page.getByTestId('error');
-  await expect(done.or(error)).toBeVisible({ timeout: 90_000 });
-  if (await error.isVisible()) throw new Error(`Generation failed: ${await error.textContent()}`);
-}
-
-async function generate(page: Page, text: string) {
-  await page.getByLabel('Describe a motion').fill(text);
-  await page.getByRole('button', { name: 'Generate' }).click();
-}
 
 test('a prompt becomes a moving OpenPose skeleton, with no request leaving our origin', async ({ page }) => {
   const urls = recordRequests(page);

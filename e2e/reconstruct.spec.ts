@@ -1,13 +1,7 @@
 // Reconstruction view: a dataset clip or an uploaded file through a tokenizer, side by side with the MPJPE.
 import { expect, test, type Page } from '@playwright/test';
+import { waitForReady } from './appSteps';
 import { snapshotCanvas } from './canvas';
-
-async function waitForReady(page: Page) {
-  const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
-  const error = page.getByTestId('error');
-  await expect(ready.or(error)).toBeVisible();
-  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
-}
 
 async function reconstruct(page: Page) {
   await page.getByRole('button', { name: 'Reconstruct', exact: true }).click();

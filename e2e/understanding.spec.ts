@@ -2,19 +2,13 @@
 // no meaning to read): the line for a known motion, the out-of-domain warning with what the models know and
 // one-click suggestions, the English-only message, and that generating stays possible.
 import { expect, test, type Page } from '@playwright/test';
+import { waitForReady } from './appSteps';
 import { motionJson } from './downloads';
-
-async function waitForReady(page: Page) {
-  const ready = page.getByTestId('status').filter({ hasText: 'Ready' });
-  const error = page.getByTestId('error');
-  await expect(ready.or(error)).toBeVisible({ timeout: 120_000 });
-  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
-}
 
 test('the prompt is read as a known motion, or said plainly to be outside what the models know', async ({ page }) => {
   test.setTimeout(240_000);
   await page.goto('/?models=bandai');
-  await waitForReady(page);
+  await waitForReady(page, 120_000);
   const prompt = page.getByLabel('Describe a motion');
   const understood = page.getByTestId('understood');
 
@@ -71,7 +65,7 @@ async function generateAndExport(page: Page) {
 test('the style menu sets the style: the motion file records the pick and the caption the generator read', async ({ page }) => {
   test.setTimeout(240_000);
   await page.goto('/?models=bandai');
-  await waitForReady(page);
+  await waitForReady(page, 120_000);
   await page.getByLabel('Describe a motion').fill('a person walks backward');
   const understood = page.getByTestId('understood');
   await expect(understood).toContainText('Understood as: walking backward');
@@ -95,7 +89,7 @@ test('the style menu sets the style: the motion file records the pick and the ca
 test('with a style picked, each chain segment shows the style caption the generator reads; from the prompt, none', async ({ page }) => {
   test.setTimeout(240_000);
   await page.goto('/?models=bandai');
-  await waitForReady(page);
+  await waitForReady(page, 120_000);
   await page.getByLabel('Generator').selectOption('masked_joint2d_c6');
   const prompt = page.getByLabel('Describe a motion');
   await prompt.fill('a person walks backward');

@@ -2,18 +2,16 @@
 // SwiftShader adapter (a software WebGPU) stands in, so these check that the graphs run on ORT's WebGPU build and
 // that the page says where they run, not how fast a GPU would be. (Without an adapter: generate.spec.ts.)
 import { expect, test, type Page } from '@playwright/test';
+import { generate, waitForGenerated, waitForReady } from './appSteps';
 
 const SOFTWARE_WEBGPU = ['--no-sandbox', '--enable-unsafe-webgpu', '--use-webgpu-adapter=swiftshader', '--enable-features=Vulkan',
   '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 
+/** SwiftShader runs the graphs on the CPU, slowly: longer waits than the app's other specs. */
 async function readyThenGenerated(page: Page) {
-  const error = page.getByTestId('error');
-  await expect(page.getByTestId('status').filter({ hasText: 'Ready' }).or(error)).toBeVisible({ timeout: 60_000 });
-  if (await error.isVisible()) throw new Error(`The bundle did not load: ${await error.textContent()}`);
-  await page.getByLabel('Describe a motion').fill('a person walks forward');
-  await page.getByRole('button', { name: 'Generate' }).click();
-  await expect(page.getByTestId('status').filter({ hasText: 'Generated' }).or(error)).toBeVisible({ timeout: 120_000 });
-  if (await error.isVisible()) throw new Error(`Generation failed: ${await error.textContent()}`);
+  await waitForReady(page, 60_000);
+  await generate(page, 'a person walks forward');
+  await waitForGenerated(page, 120_000);
 }
 
 test.use({ launchOptions: { executablePath: '/usr/bin/chromium', args: SOFTWARE_WEBGPU } });
