@@ -19,20 +19,15 @@ export const PRECOMPRESSED = {
   types: { '.onnx': 'application/octet-stream', '.wasm': 'application/wasm' },
 };
 
-function filesUnder(folder) {
-  if (!existsSync(folder)) return [];
-  return readdirSync(folder, { withFileTypes: true }).flatMap((entry) => {
-    const full = path.join(folder, entry.name);
-    return entry.isDirectory() ? filesUnder(full) : [full];
-  });
-}
-
 /** Writes `<file>.gz` beside every precompressed file of a build; returns the files written. */
 export function writePrecompressed(outDir) {
   const written = [];
   for (const folder of PRECOMPRESSED.folders) {
-    for (const file of filesUnder(path.join(outDir, folder))) {
-      if (!(path.extname(file) in PRECOMPRESSED.types)) continue;
+    const root = path.join(outDir, folder);
+    if (!existsSync(root)) continue;
+    for (const relative of readdirSync(root, { recursive: true })) {
+      const file = path.join(root, relative);
+      if (!(path.extname(file) in PRECOMPRESSED.types) || !statSync(file).isFile()) continue;
       writeFileSync(`${file}.gz`, gzipSync(readFileSync(file), { level: 9 }));
       written.push(`${file}.gz`);
     }
