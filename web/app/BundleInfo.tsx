@@ -1,15 +1,8 @@
 // What the loaded bundle is: title, a warning for random-weight fixtures, and its data licence.
 import type { Manifest } from '../contracts/manifest';
-import type { ExecutionProvider } from '../engine/session';
+import type { Loaded } from '../worker/client';
 
-export interface RuntimeInfo {
-  threads: number;
-  executionProvider: ExecutionProvider;
-  /** Why the graphs do not run where the page asked. */
-  note?: string;
-}
-
-export function BundleInfo({ manifest, runtime }: { manifest: Manifest; runtime: RuntimeInfo }) {
+export function BundleInfo({ manifest, runtime }: { manifest: Manifest; runtime: Pick<Loaded, 'threads' | 'executionProvider' | 'note'> }) {
   const p = manifest.provenance;
   const { threads, executionProvider, note } = runtime;
   const where = executionProvider === 'webgpu' ? 'WebGPU' : `${threads} thread${threads === 1 ? '' : 's'}`;

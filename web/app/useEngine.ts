@@ -1,9 +1,7 @@
 // The engine worker's lifetime and the bundle chosen by the page URL.
 import { useEffect, useRef, useState } from 'react';
-import type { Manifest } from '../contracts/manifest';
 import { measurePhase } from '../engine/phases';
-import type { ExecutionProvider } from '../engine/session';
-import { EngineClient } from '../worker/client';
+import { EngineClient, type Loaded } from '../worker/client';
 import { resolveBundle } from './bundles';
 import { registerServiceWorker } from './serviceWorker';
 import { parseShareUrl } from './shareUrl';
@@ -12,7 +10,7 @@ import { describeError } from './errors';
 
 export type BundleState =
   | { state: 'loading'; message: string }
-  | { state: 'ready'; manifest: Manifest; threads: number; executionProvider: ExecutionProvider; note?: string }
+  | ({ state: 'ready' } & Loaded)
   | { state: 'failed'; message: string };
 
 export function useEngine(search: string): { client: EngineClient | null; bundle: BundleState } {
@@ -41,8 +39,7 @@ export function useEngine(search: string): { client: EngineClient | null; bundle
           if (p.stage === 'file' && p.file) setBundle({ state: 'loading', message: `Loading ${entry.title}: ${p.file}…` });
         }, { threads, executionProvider, generator: parseShareUrl(search).values.generator });
         measurePhase('engine load', loading);
-        setBundle({ state: 'ready', manifest: loaded.manifest, threads: loaded.threads, executionProvider: loaded.executionProvider,
-          ...(loaded.note ? { note: loaded.note } : {}) });
+        setBundle({ state: 'ready', ...loaded });
       } catch (err) {
         setBundle({ state: 'failed', message: describeError(err, 'load') });
       }
